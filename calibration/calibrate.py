@@ -28,8 +28,8 @@ from calibration.twin_camera import TwinCamera, measure_twin_camera
 from controller.params import Params, dumps_params, params_to_dict
 from twin.physics_params import FollowerPhysics, dumps_physics
 
-MAX_EVALUATIONS = 60
-"""Twin evaluations the physical fit may spend (each about ten open-loop runs)."""
+MAX_EVALUATIONS = 100
+"""Twin evaluations the physical fit may spend (each about ten open-loop runs, 0.3 s)."""
 
 
 @dataclass(frozen=True)

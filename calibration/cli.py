@@ -95,9 +95,11 @@ def _calibrate(args: argparse.Namespace) -> int:
     print("fitted [twin]: " + ", ".join(f"{name} = {getattr(result.physics, name):.4g} +- {sigma:.2g}"
                                         for name, sigma in result.fit.sigma.items())
           + f"; gear_static_friction_nm = {result.physics.gear_static_friction_nm:.4g} (from the dead band)")
-    missed = [row.measurement for row in result.rows if not row.within]
-    print(f"{len(result.rows) - len(missed)} of {len(result.rows)} within target"
-          + (f" (off: {'; '.join(missed)})" if missed else "")
+    missed = [row.measurement for row in result.rows if not row.within and not row.conflict]
+    ruled_out = [row.measurement for row in result.rows if not row.within and row.conflict]
+    print(f"{len(result.rows) - len(missed) - len(ruled_out)} of {len(result.rows)} within target"
+          + (f"; off: {'; '.join(missed)}" if missed else "")
+          + (f"; ruled out by the measurements themselves (see the notes): {'; '.join(ruled_out)}" if ruled_out else "")
           + f"; {result.fit.evaluations} twin evaluations, {result.wall_s:.1f} s")
     header = f"Written by `twin calibrate` from {measurements_path}."
     if args.out is not None:

@@ -9,7 +9,8 @@ finite differences of 1 % on each parameter) minimises them.
 What is fitted and why (``models/follower/README.md``, "How faithful"):
 - the two sides' motor constants: the speeds, the spins and theta_0;
 - the gearbox's running (Coulomb) friction: the ratio of the speeds at duty 0.6 and 1.0;
-- the tyres' friction: the spin rates.
+- the front axle's toe: theta_0, which the motors alone cannot give together with the spins
+  (the spins say the left side is the stronger, theta_0 says the right is the faster).
 The gearbox's static friction is not fitted but solved for: the dead band of the
 measurements (no motion at the highest still duty, motion at the next) puts the start
 between them, where a mean motor's torque at rest, through the sagging battery, equals it. The battery, the L293D and the motor resistance keep their datasheet values.
@@ -30,9 +31,14 @@ from twin.drive import DriveState, terminal_volts
 from twin.physics_params import FollowerPhysics
 from twin.sim import Motion
 
-FITTED = ("motor_constant_left_v_s_per_rad", "motor_constant_right_v_s_per_rad", "gear_coulomb_friction_nm")
+FITTED = ("motor_constant_left_v_s_per_rad", "motor_constant_right_v_s_per_rad", "gear_coulomb_friction_nm",
+          "front_axle_toe_deg")
 SPAN = 4.0
-"""Each fitted parameter stays within this factor of its starting value."""
+"""Each fitted parameter stays within this factor of its starting value..."""
+SIGNED_BOUND = {"front_axle_toe_deg": 3.0}
+"""...but these, which may be zero or negative, within +- this of zero (a toe of 3 deg would be seen)."""
+SIGNED_STEP = 0.05
+"""Finite-difference step of the signed parameters, in their units (0.05 deg of toe)."""
 START_MARGIN = 0.025
 """With no moving run above the highest still duty, the start is put this much above it."""
 
@@ -112,11 +118,19 @@ class PhysicsFit:
 
 
 def fit_physics(measurements: Measurements, start: FollowerPhysics, steering: SteeringParams, *,
-                fitted: Sequence[str] = FITTED, max_evaluations: int = 60,
+                fitted: Sequence[str] = FITTED, max_evaluations: int = 100,
                 on_evaluation: Callable[[], None] = lambda: None) -> PhysicsFit:
-    """Least-squares physical parameters; ``on_evaluation`` is called after each twin evaluation (progress)."""
+    """Least-squares physical parameters; ``on_evaluation`` is called after each twin evaluation (progress).
+
+    ``max_evaluations`` bounds the twin evaluations, those of the finite-difference Jacobian
+    included (scipy's ``max_nfev`` counts one per step: each step costs 1 + len(fitted)).
+    """
     start_duty = start_duty_of(measurements)
-    scale = np.array([getattr(start, name) for name in fitted])
+    signed = np.array([name in SIGNED_BOUND for name in fitted])
+    bound = np.array([SIGNED_BOUND.get(name, 0.0) for name in fitted])
+    # x is value / start for the positive parameters and the value itself for the signed ones
+    scale = np.array([1.0 if s else getattr(start, name) for name, s in zip(fitted, signed)])
+    x0 = np.where(signed, np.clip([getattr(start, name) for name in fitted], -bound, bound), 1.0)
     seen: dict[bytes, Observation] = {}
 
     def physics_at(x: np.ndarray) -> FollowerPhysics:
@@ -129,9 +143,9 @@ def fit_physics(measurements: Measurements, start: FollowerPhysics, steering: St
         on_evaluation()
         return residuals(observation, measurements)
 
-    ones = np.ones(len(fitted))
-    sol = least_squares(fun, ones, bounds=(ones / SPAN, ones * SPAN), diff_step=0.01, x_scale=1.0,
-                        max_nfev=max_evaluations, xtol=1e-4, ftol=1e-6)
+    lower, upper = np.where(signed, -bound, 1.0 / SPAN), np.where(signed, bound, SPAN)
+    sol = least_squares(fun, x0, bounds=(lower, upper), diff_step=np.where(signed, SIGNED_STEP, 0.01), x_scale=1.0,
+                        max_nfev=max(1, max_evaluations // (len(fitted) + 1)), xtol=1e-4, ftol=1e-6)
     best = seen.get(sol.x.tobytes()) or observe(physics_at(sol.x), measurements, steering)
     return PhysicsFit(best.physics, best, dict(zip(fitted, _sigma(sol.jac) * scale)), float(sol.cost), len(seen))
 

@@ -4,7 +4,8 @@ The tolerances are the issue's targets (issue 4, item 4): speeds within 2 %, spi
 within 3 %, below 0.5 cm/s where the car stands still, s_d within 30 %, theta_0 within
 5 deg, alpha_x within 0.01 deg per %, beta_0 within 0.5 deg, the range constant within
 10 %. The balls' share of the image at 1 m has no target there; its row allows the
-measurement's own sigma.
+measurement's own sigma. A row whose target the measurements themselves rule out
+(``calibration.consistency``) says why in its note.
 """
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Optional, Sequence
 
+from calibration.consistency import speed_decay_conflict, yellow_area_conflict
 from calibration.controller_fit import TwinMotion
 from calibration.measurements import Measurements
 from calibration.physics_fit import Observation
@@ -37,6 +39,8 @@ class Row:
     twin: float
     tolerance: float
     relative: bool
+    conflict: str = ""
+    """Why no car meeting the other measurements can meet this one (empty when one can)."""
 
     @property
     def error(self) -> float:
@@ -70,7 +74,7 @@ def table_rows(m: Measurements, observation: Observation, motion: TwinMotion, ca
     c, ball = m.camera, m.ball
     rows += [
         Row("s_d, Eq. 5 (fitted to the twin's unequal-duty runs)", "", m.speed_decay.s_d, motion.speed_decay,
-            SPEED_DECAY_REL, True),
+            SPEED_DECAY_REL, True, speed_decay_conflict(m)),
         Row("theta_0 that drives straight, Eq. 21", "deg", m.straight_correction.theta0_deg, motion.theta0_deg,
             THETA0_DEG, False),
         Row("alpha_x, Eq. 13", "deg/%", c.alpha_x_deg_per_pct, camera.fit.alpha_x_deg_per_pct,
@@ -79,7 +83,7 @@ def table_rows(m: Measurements, observation: Observation, motion: TwinMotion, ca
         Row("range constant, Eq. 14 (yellow)", "m/sqrt(%)", c.range_const_m, camera.fit.range_const_m,
             RANGE_CONST_REL, True),
         Row("yellow ball at 1 m", "% of image", ball.yellow_area_pct_at_1m, camera.yellow_area_pct_at_1m,
-            ball.sigma_area_pct, False),
+            ball.sigma_area_pct, False, yellow_area_conflict(m)),
         Row("green ball at 1 m", "% of image", ball.green_area_pct_at_1m, camera.green_area_pct_at_1m,
             ball.sigma_area_pct, False),
     ]
@@ -91,12 +95,12 @@ def _number(value: float) -> str:
 
 
 def format_table(rows: Sequence[Row]) -> str:
-    """A Markdown table: measurement, target, twin after the fit, error, allowed, within."""
-    lines = ["| measurement | target | twin after fit | error | allowed | ok |", "|---|---|---|---|---|---|"]
+    """A Markdown table: measurement, target, twin after the fit, error, allowed, within, note."""
+    lines = ["| measurement | target | twin after fit | error | allowed | ok | note |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         unit = f" {r.unit}" if r.unit else ""
         error = f"{r.error:+.1f} %" if r.relative else f"{round(r.error, 6):+.3g}{unit}"
         allowed = f"{100 * r.tolerance:.0f} %" if r.relative else f"{r.tolerance:g}{unit}"
         lines.append(f"| {r.measurement} | {_number(r.target)}{unit} | {_number(r.twin)}{unit} | {error} | {allowed} | "
-                     f"{'yes' if r.within else 'NO'} |")
+                     f"{'yes' if r.within else 'NO'} | {r.conflict} |")
     return "\n".join(lines)

@@ -1,4 +1,4 @@
-"""calibration/calibrate.py and table.py: the default calibration meets the issue's targets where physics can."""
+"""calibration/calibrate.py and table.py: the default calibration meets every target the measurements allow."""
 import json
 import time
 
@@ -11,12 +11,11 @@ from calibration.table import Row, format_table
 from controller.params import load_params, preset
 from twin.physics_params import load_physics, model_physics
 
-KNOWN_MISSES = {
-    "spin, left 1 / right 0 (CCW +)",  # the report's spins and its theta_0 ask for opposite side differences
-    "s_d, Eq. 5 (fitted to the twin's unequal-duty runs)",  # steady speed is the mean wheel speed: no decay
-    "yellow ball at 1 m",  # the report's 0.59 % at 1 m and c = 0.59 disagree (c = r sqrt(A) gives 0.77)
+RULED_OUT = {
+    "s_d, Eq. 5 (fitted to the twin's unequal-duty runs)": "cap s_d at 0.735",
+    "yellow ball at 1 m": "puts it at 0.348 %",
 }
-"""Rows that miss their target for reasons models/follower/README.md explains."""
+"""Rows the report's own numbers rule out (calibration/consistency.py), with what their note says."""
 
 
 @pytest.fixture(scope="module")
@@ -30,15 +29,15 @@ def test_default_calibration_runs_within_a_minute(result):
     assert result[1] < 60.0
 
 
-def test_the_table_meets_the_targets_but_the_explained_misses(result):
+def test_the_table_meets_every_target_the_measurements_allow(result):
     rows = {row.measurement: row for row in result[0].rows}
     missed = {name for name, row in rows.items() if not row.within}
-    assert missed <= KNOWN_MISSES, format_table(result[0].rows)
-    assert rows["speed at duty 1"].within and rows["speed at duty 0.6"].within
+    assert missed == set(RULED_OUT), format_table(result[0].rows)
+    for name, note in RULED_OUT.items():
+        assert note in rows[name].conflict
+    assert all(not row.conflict for name, row in rows.items() if name not in RULED_OUT)
     assert rows["speed at duty 0.55, from rest"].twin < 0.005
-    assert rows["theta_0 that drives straight, Eq. 21"].within
-    assert abs(rows["spin, left 1 / right 0 (CCW +)"].error) < 4.0  # close: within 4 %, not 3 %
-    assert rows["s_d, Eq. 5 (fitted to the twin's unequal-duty runs)"].twin < 0.5
+    assert rows["s_d, Eq. 5 (fitted to the twin's unequal-duty runs)"].twin < 0.735  # below Newton's ceiling
 
 
 def test_the_controller_gets_the_twins_constants(result):
@@ -62,7 +61,7 @@ def test_the_params_file_loads_unchanged_for_the_controller_and_the_twin(result,
     assert [r["measurement"] for r in report["table"]] == [r.measurement for r in calibration.rows]
     assert report["twin"]["motor_constant_left_v_s_per_rad"] == calibration.physics.motor_constant_left_v_s_per_rad
     assert set(report["fit"]["sigma"]) == {"motor_constant_left_v_s_per_rad", "motor_constant_right_v_s_per_rad",
-                                           "gear_coulomb_friction_nm"}
+                                           "gear_coulomb_friction_nm", "front_axle_toe_deg"}
 
 
 @pytest.mark.parametrize("row,within,error", [

@@ -33,20 +33,24 @@ def test_the_dead_band_without_a_moving_run_above_it():
 
 @pytest.fixture(scope="module")
 def synthetic():
-    """A different car (stronger left, weaker right, stiffer gearboxes), 'measured' on the twin."""
+    """A different car (stronger left, weaker right, stiffer gearboxes, less toe), 'measured' on the
+    twin with a lab's instruments: sigmas a quarter of the report's, so that the sides separate."""
     base = model_physics()
     truth = with_dead_band(dataclasses.replace(
         base,
         motor_constant_left_v_s_per_rad=1.04 * base.motor_constant_left_v_s_per_rad,
         motor_constant_right_v_s_per_rad=0.97 * base.motor_constant_right_v_s_per_rad,
-        gear_coulomb_friction_nm=1.5 * base.gear_coulomb_friction_nm), start_duty_of(REPORT))
+        gear_coulomb_friction_nm=1.5 * base.gear_coulomb_friction_nm,
+        front_axle_toe_deg=base.front_axle_toe_deg - 0.3), start_duty_of(REPORT))
     seen = observe(truth, REPORT, STEERING)
     theta0 = straight_theta0_deg(TwinFloor(truth), STEERING, (10.0, 20.0))
     measured = dataclasses.replace(
         REPORT,
-        straight=tuple(dataclasses.replace(s, speed_mps=o.speed_mps if s.speed_mps > 0 else 0.0)
+        straight=tuple(dataclasses.replace(s, speed_mps=o.speed_mps if s.speed_mps > 0 else 0.0,
+                                           sigma_mps=s.sigma_mps / 4)
                        for s, o in zip(REPORT.straight, seen.straight)),
-        spin=tuple(dataclasses.replace(s, yaw_rate_dps=o.yaw_rate_dps) for s, o in zip(REPORT.spin, seen.spin)),
+        spin=tuple(dataclasses.replace(s, yaw_rate_dps=o.yaw_rate_dps, sigma_dps=1.0)
+                   for s, o in zip(REPORT.spin, seen.spin)),
         straight_correction=StraightCorrection(theta0, 5.0))
     return truth, measured, fit_physics(measured, base, STEERING)
 
@@ -58,7 +62,7 @@ def test_fit_recovers_known_parameters_from_synthetic_twin_data(synthetic):
     for name in ("motor_constant_left_v_s_per_rad", "motor_constant_right_v_s_per_rad"):
         assert fit.sigma[name] < 0.05 * getattr(truth, name)  # the sides are well measured
         assert getattr(fit.physics, name) == pytest.approx(getattr(truth, name), rel=0.03)
-    assert fit.physics.motor_constant_left_v_s_per_rad > fit.physics.motor_constant_right_v_s_per_rad
+    assert fit.physics.front_axle_toe_deg == pytest.approx(truth.front_axle_toe_deg, abs=0.15)
     assert fit.physics.tyre_friction == model_physics().tyre_friction  # not fitted: see the module's notes
 
 
@@ -70,4 +74,4 @@ def test_the_fitted_twin_reproduces_the_synthetic_measurements(synthetic):
     for s, seen in zip(measured.spin, o.spin):
         assert seen.yaw_rate_dps == pytest.approx(s.yaw_rate_dps, abs=0.5 * s.sigma_dps)
     assert o.theta0_deg == pytest.approx(measured.straight_correction.theta0_deg, abs=1.5)
-    assert fit.cost < 0.1 and fit.evaluations <= 60
+    assert fit.cost < 0.1 and fit.evaluations <= 100  # the budget: about 0.3 s each

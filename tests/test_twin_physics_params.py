@@ -1,5 +1,6 @@
 """twin/physics_params.py: the [twin] table, its validation, and its way into the compiled twin."""
 import dataclasses
+import math
 
 import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import mujoco
@@ -31,6 +32,16 @@ def test_world_options_carry_the_physics_into_the_compiled_model():
     assert m.actuator("follower/motor_rl").biasprm[4] == pytest.approx(0.09)  # LuGre static level
     assert m.geom("follower/wheel_rr").friction[0] == pytest.approx(0.5)
     assert m.numeric("follower/battery_resistance_ohm").data[0] == pytest.approx(2.5)
+
+
+def test_the_front_axle_toe_turns_both_front_wheels_and_only_them():
+    toed = dataclasses.replace(model_physics(), front_axle_toe_deg=-2.0)
+    m = TwinPhysics.from_world(WorldOptions(physics=toed)).model.ptr
+    half = math.radians(-2.0) / 2  # a yaw quaternion is (cos(a/2), 0, 0, sin(a/2))
+    for wheel in ("wheel_fl", "wheel_fr"):
+        assert m.body(f"follower/{wheel}").quat == pytest.approx([math.cos(half), 0, 0, math.sin(half)])
+    for wheel in ("wheel_rl", "wheel_rr"):
+        assert m.body(f"follower/{wheel}").quat == pytest.approx([1, 0, 0, 0])
 
 
 def test_a_params_file_sets_some_fields_and_keeps_the_rest(tmp_path):
@@ -66,6 +77,8 @@ def test_dumps_round_trips(tmp_path):
     ({"bridge_drop_v": 9.5}, r"twin\.bridge_drop_v: must be below battery_emf_v"),
     ({"gear_static_friction_nm": 0.001, "gear_coulomb_friction_nm": 0.002}, r"twin\.gear_static_friction_nm: must be >="),
     ({"wheel_count": 4}, r"twin\.wheel_count: unknown key"),
+    ({"front_axle_toe_deg": 12.0}, r"twin\.front_axle_toe_deg: must be within \+-10"),
+    ({"front_axle_toe_deg": float("nan")}, r"twin\.front_axle_toe_deg: expected a finite number"),
 ])
 def test_bad_entries_are_named(table, message):
     with pytest.raises(ValueError, match=message):

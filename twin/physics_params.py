@@ -56,6 +56,9 @@ class FollowerPhysics:
     """Wheel speed over which the friction falls from static to Coulomb."""
     tyre_friction: float
     """Sliding friction coefficient of the tyres on the laminate floor."""
+    front_axle_toe_deg: float
+    """Yaw of the front axle against the rear one, positive pointing left: a cheap chassis' axles are
+    not quite parallel, and the car curves at equal duties (what theta_0 = 15 deg corrects)."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.pwm_on_enable, bool):
@@ -66,6 +69,10 @@ class FollowerPhysics:
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ValueError(f"{TABLE}.{f.name}: expected a finite number, got {value!r}")
+            if f.name in _SIGNED:
+                if abs(value) > _SIGNED[f.name]:
+                    raise ValueError(f"{TABLE}.{f.name}: must be within +-{_SIGNED[f.name]}, got {value!r}")
+                continue
             low_ok = value >= 0 if f.name in _MAY_BE_ZERO else value > 0
             if not low_ok:
                 raise ValueError(f"{TABLE}.{f.name}: must be {'>=' if f.name in _MAY_BE_ZERO else '>'} 0, got {value!r}")
@@ -83,6 +90,8 @@ class FollowerPhysics:
 
 
 _MAY_BE_ZERO = {"battery_resistance_ohm", "bridge_drop_v", "gear_coulomb_friction_nm"}
+_SIGNED = {"front_axle_toe_deg": 10.0}
+"""Fields of either sign, with the magnitude beyond which the number is surely a mistake."""
 
 
 # ---------------------------------------------------------------- where each field lives in follower.xml
@@ -132,6 +141,13 @@ def _tyre_friction() -> _Slot:
     return _Slot(lambda model: float(geom(model).friction[0]), put)
 
 
+def _front_axle_toe() -> _Slot:
+    def put(model: mjcf.RootElement, value: float) -> None:
+        for wheel in ("wheel_fl", "wheel_fr"):
+            model.find("body", wheel).euler = [0.0, 0.0, value]
+    return _Slot(lambda model: float(model.find("body", "wheel_fl").euler[2]), put)
+
+
 _SLOTS: dict[str, _Slot] = {
     "battery_emf_v": _numeric("battery_emf_v"),
     "battery_resistance_ohm": _numeric("battery_resistance_ohm"),
@@ -144,6 +160,7 @@ _SLOTS: dict[str, _Slot] = {
     "gear_static_friction_nm": _lugre(3),
     "gear_stribeck_radps": _lugre(4),
     "tyre_friction": _tyre_friction(),
+    "front_axle_toe_deg": _front_axle_toe(),
 }
 assert set(_SLOTS) == {f.name for f in fields(FollowerPhysics)}
 
