@@ -80,14 +80,14 @@ SEEDS = range(8)
 def test_left_turn_the_filter_finds_the_leader_again_the_raw_law_never(name):
     # Whether a coasting follower meets the truck again after the U-turn hangs on small details
     # (the inner wheels' duty sits near the dead band), so the claim is counted over seeds:
-    # measured 2 of 8 (paper) and 5 of 8 (flown2019) found with the filter, 0 of 8 without.
+    # measured 5 of 8 (paper) and 4 of 8 (flown2019) found with the filter, 0 of 8 without.
     base = preset(name)
     runs = {}
     for kalman in (True, False):
         params = dataclasses.replace(base, tracker=dataclasses.replace(base.tracker, enabled=kalman))
         runs[kalman] = [run(RunConfig(get_scenario("left-turn"), params, seed=s)).summary for s in SEEDS]
     assert all(s["longest_blind_s"] >= 0.5 for s in runs[True])          # the truck did leave the view
-    assert sum(not s["lost_at_end"] for s in runs[True]) >= 2
+    assert sum(not s["lost_at_end"] for s in runs[True]) >= 3
     assert all(s["lost_at_end"] and s["longest_blind_s"] >= 2.0 for s in runs[False])
 
 
