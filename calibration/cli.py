@@ -137,9 +137,11 @@ def _motion_fit(args: argparse.Namespace) -> int:
     from calibration.motion_fit import fit_motion_logs
 
     params, physics = _base(args)
-    fit = fit_motion_logs([str(p) for p in args.logs], params.motion.dead_band_duty)
+    applied = params.motion if params.tracker.apply_control else None
+    fit = fit_motion_logs([str(p) for p in args.logs], params.motion.dead_band_duty, applied)
     s_r, s_d, s_theta = fit.sigma
-    print(f"{fit.rows} frames above the dead band")
+    print(f"{fit.rows} frames above the dead band; the filter's rates "
+          + ("plus the control it applied (tracker.apply_control)" if applied else "as logged (no control applied)"))
     print(f"  speed_full_mps    (s_R)     = {fit.speed_full_mps:.4f} +- {s_r:.4f}")
     print(f"  speed_decay       (s_d)     = {fit.speed_decay:.3f} +- {s_d:.3f}")
     print(f"  yaw_rate_full_dps (s_theta) = {fit.yaw_rate_full_dps:.2f} +- {s_theta:.2f}")
@@ -182,6 +184,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
 
     mot = subparsers.add_parser("motion-fit", help="Eq. 5-6's s_R, s_d, s_theta from logged runs")
     mot.add_argument("logs", type=Path, nargs="+", help="telemetry.csv files (duties and the filter's rates)")
-    _add_base_options(mot, "params file whose dead band selects the frames (and that --out extends)")
+    _add_base_options(mot, "params file the runs were made with: its dead band selects the frames, and its "
+                           "motion model is added back when its filter applied it (and that --out extends)")
     mot.add_argument("--out", type=Path, help="write a params file with the fitted motion constants")
     mot.set_defaults(handler=_motion_fit)

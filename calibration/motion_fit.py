@@ -1,18 +1,25 @@
 """The motion model of Eq. 5-6 (s_R, s_d, s_theta) from logged runs.
 
-For a ball that stands still, the filter's rates after a frame follow the duties
+For a ball that stands still, the range and angle rates after a frame follow the duties
 commanded before it: range rate = -s_R (d_R + d_L) exp(-s_d |d_R - d_L|) / 2 and angle
 rate = s_theta (d_R - d_L), whenever max(d_R, d_L) reaches the dead band (Eq. 8).
 ``fit_motion`` solves that for the three constants with scipy's ``least_squares``.
+
+The filter's rate states hold only what its control vector did not explain (Eq. 7:
+x = A x + U): a run whose filter applied U (``tracker.apply_control``, the `paper` preset)
+logs the leader's motion plus the model's error, so the rates of the U it applied are added
+back (``applied``). Log the runs with the ball standing still: a moving ball's rates are in
+the filter's rates too.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Mapping, Optional, Sequence
 
 import numpy as np
 from scipy.optimize import least_squares
 
+from controller.params import MotionParams
 from controller.telemetry import read_telemetry
 
 
@@ -26,11 +33,22 @@ class MotionFit:
     rows: int
 
 
-def motion_rows(cols: Mapping[str, np.ndarray], dead_band_duty: float = 0.6) -> np.ndarray:
-    """(d_L, d_R, range rate, angle rate) pairs: the duties of frame i-1 with the rates after frame i."""
+def motion_rows(cols: Mapping[str, np.ndarray], dead_band_duty: float = 0.6,
+                applied: Optional[MotionParams] = None) -> np.ndarray:
+    """(d_L, d_R, range rate, angle rate): the duties of frame i-1 with the rates after frame i.
+
+    ``applied``: the motion model whose control vector the run's filter added (None when it
+    added none); its rates for the same duties are added to the logged ones.
+    """
     left, right = cols["duty_left"][:-1], cols["duty_right"][:-1]
     ok = (np.maximum(left, right) >= dead_band_duty) & cols["visible"][1:].astype(bool)
-    return np.column_stack([left, right, cols["kf_range_rate"][1:], cols["kf_angle_rate"][1:]])[ok]
+    range_rate, angle_rate = cols["kf_range_rate"][1:], cols["kf_angle_rate"][1:]
+    if applied is not None:
+        control = np.maximum(left, right) >= applied.dead_band_duty
+        u_r, u_theta = predicted_rates(
+            np.array([applied.speed_full_mps, applied.speed_decay, applied.yaw_rate_full_dps]), left, right)
+        range_rate, angle_rate = range_rate + np.where(control, u_r, 0.0), angle_rate + np.where(control, u_theta, 0.0)
+    return np.column_stack([left, right, range_rate, angle_rate])[ok]
 
 
 def predicted_rates(x: np.ndarray, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -62,7 +80,8 @@ def fit_motion(rows: np.ndarray, range_rate_sigma: float = 0.05, angle_rate_sigm
     return MotionFit(*(float(v) for v in sol.x), tuple(float(s) for s in sigma), len(rows))
 
 
-def fit_motion_logs(paths: Sequence[str], dead_band_duty: float = 0.6) -> MotionFit:
-    """``fit_motion`` over the rows of several telemetry CSVs."""
-    rows = [motion_rows(read_telemetry(p), dead_band_duty) for p in paths]
+def fit_motion_logs(paths: Sequence[str], dead_band_duty: float = 0.6,
+                    applied: Optional[MotionParams] = None) -> MotionFit:
+    """``fit_motion`` over the rows of several telemetry CSVs (``applied`` as in ``motion_rows``)."""
+    rows = [motion_rows(read_telemetry(p), dead_band_duty, applied) for p in paths]
     return fit_motion(np.concatenate(rows) if rows else np.zeros((0, 4)))

@@ -7,7 +7,8 @@ import pytest
 
 from calibration.camera_fit import BallSighting, fit_camera, fit_camera_folder
 from calibration.motion_fit import fit_motion, motion_rows, predicted_rates
-from controller.params import preset
+from controller.params import MotionParams, TrackerParams, preset
+from controller.tracker import Tracker, control_vector
 
 
 def test_camera_fit_recovers_eq13_and_eq14_from_exact_sightings():
@@ -74,3 +75,45 @@ def test_motion_fit_recovers_known_constants_from_a_log():
 def test_motion_fit_refuses_too_few_rows():
     with pytest.raises(ValueError, match="at least 3"):
         fit_motion(np.zeros((2, 4)))
+
+
+def _tracked_log(truth: MotionParams, filter_motion: MotionParams, apply_control: bool, seed: int) -> dict:
+    """A still ball approached at one random pair of duties, tracked by the real filter (telemetry columns).
+
+    The car's true motion is Eq. 5-6 with ``truth``; the filter predicts with ``filter_motion``.
+    """
+    rng = np.random.default_rng(seed)
+    dt, range_m, angle_deg = 0.1, 4.0, 0.0
+    tracker = Tracker(TrackerParams(apply_control=apply_control, x0=(range_m, 0.0, 0.0, 0.0)), filter_motion)
+    left, right = rng.uniform(0.6, 1.0, 2)
+    cols = {k: [] for k in ("duty_left", "duty_right", "visible", "kf_range_rate", "kf_angle_rate")}
+    for frame in range(80):
+        if frame:  # the duties of the last frame moved the car until this one
+            u = control_vector(dt, left, right, truth)
+            range_m, angle_deg = range_m + u[0], angle_deg + u[1]
+            tracker.predict(dt, left, right)
+        tracker.update(range_m + rng.normal(0, 0.005), angle_deg + rng.normal(0, 0.2), 0.02)
+        for key, value in zip(cols, (left, right, True, tracker.kf.x[2], tracker.kf.x[3])):
+            cols[key].append(value)
+    return {k: np.array(v) for k, v in cols.items()}
+
+
+SETTLED = 50
+"""Frames after which the filter's rates have converged at fixed duties."""
+
+
+@pytest.mark.parametrize("apply_control", [False, True])
+def test_motion_fit_through_the_real_filter(apply_control):
+    """Round trip: the fit recovers the true constants from the filter's logged rates, whether the
+    filter applied a (wrong) motion model or none; without adding it back the fit is far off."""
+    truth = MotionParams(speed_full_mps=0.45, speed_decay=0.5, yaw_rate_full_dps=120.0, dead_band_duty=0.6)
+    wrong = MotionParams(speed_full_mps=0.30, speed_decay=2.0, yaw_rate_full_dps=90.0, dead_band_duty=0.6)
+    logs = [_tracked_log(truth, wrong, apply_control, seed) for seed in range(12)]
+    applied = wrong if apply_control else None
+    fit = fit_motion(np.concatenate([motion_rows(c, 0.6, applied)[SETTLED:] for c in logs]))
+    assert fit.speed_full_mps == pytest.approx(0.45, rel=0.05)
+    assert fit.speed_decay == pytest.approx(0.5, abs=0.25)
+    assert fit.yaw_rate_full_dps == pytest.approx(120.0, rel=0.05)
+    if apply_control:
+        naive = fit_motion(np.concatenate([motion_rows(c, 0.6)[SETTLED:] for c in logs]))
+        assert naive.yaw_rate_full_dps < 60.0  # only the model's error: 120 - 90 deg/s
