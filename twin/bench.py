@@ -30,16 +30,22 @@ MOTION_TARGETS = (  # (label, duty_left, duty_right, what, target, tolerance) fr
 
 
 def physics_only_factor(seconds: float = 30.0) -> float:
-    """Real-time factor of the physics alone: the follower circling on open-loop duties."""
+    """Real-time factor of the physics alone: the follower circling on open-loop duties.
+
+    The circle (0.65 m radius at duties 0.6 / 1.0) stays clear of the room: a car pressed
+    against a wall costs the solver more and would measure the wall.
+    """
     physics = TwinPhysics.from_world()
     best = 0.0
     for _ in range(REPEATS):
         physics.reset()
         physics.place_follower(Pose2D(0.0, -1.0, 0.0))
-        physics.set_duties(0.75, 1.0)
+        physics.set_duties(0.6, 1.0)
         start = time.perf_counter()
         physics.advance(round(seconds / physics.model.opt.timestep))
         best = max(best, seconds / (time.perf_counter() - start))
+        if physics.follower_bumped():
+            raise RuntimeError("the benchmark's circle ran into the room: choose other duties")
     return best
 
 
