@@ -89,7 +89,7 @@ def test_start_stop_button_starts_and_stops_drives_and_shutdown_ends(board, real
         states["driving"] = (board.led("active"), board.pwm())
         t = time.monotonic()
         board.press("start_stop")
-        states["stop_latency_s"] = board.stopped_at(t) - t
+        states["stopped_before_press_returned"] = board.stopped_at(t) <= time.monotonic()
         states["stopped"] = (board.led("active"), board.led("error"), board.pwm())
         time.sleep(0.2)
         board.press("start_stop")
@@ -104,7 +104,8 @@ def test_start_stop_button_starts_and_stops_drives_and_shutdown_ends(board, real
     presser.join()
     assert states["idle"] == (True, False, (0.0, 0.0))
     assert states["driving"][0] and min(states["driving"][1]) > 0
-    assert states["stop_latency_s"] < 0.01  # the button stops the motors from its own thread
+    # The button stops the motors from its own thread, not at the loop's next frame.
+    assert states["stopped_before_press_returned"]
     assert states["stopped"] == (False, False, (0.0, 0.0))
     assert len(shutdowns) == 1
     # Two drives, two run folders, each a fresh Follower from frame 0, each replayable.

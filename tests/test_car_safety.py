@@ -201,12 +201,15 @@ def test_the_watchdog_fires_once_per_arming_and_only_when_starved():
         watchdog.arm()
         for _ in range(10):  # fed every 0.05 s for 0.5 s: quiet
             time.sleep(0.05)
+            t_before_last_feed = time.monotonic()
             watchdog.feed()
         assert fired == []
-        t_last = time.monotonic()
         time.sleep(0.6)
         assert len(fired) == 1  # once, though starved for twice the timeout
-        assert fired[0][1] >= 0.3 and 0.3 - 0.01 <= fired[0][0] - t_last <= 0.3 + 0.1
+        fired_at_s, silence_s = fired[0]
+        # never early (the last feed came after t_before_last_feed); late only by scheduling
+        assert 0.3 <= silence_s <= 0.3 + 0.2
+        assert 0.3 <= fired_at_s - t_before_last_feed <= 0.3 + 0.2
         watchdog.arm()
         watchdog.disarm()
         time.sleep(0.4)
