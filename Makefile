@@ -29,6 +29,7 @@ test: gl
 bench: gl
 	$(BIN)/python -m controller.bench
 	$(BIN)/python -m twin.bench
+	$(BIN)/python -m calibration.bench
 
 clean:
 	rm -rf $(VENV) out build *.egg-info .pytest_cache .hypothesis

@@ -1,11 +1,10 @@
 """calibration/calibrate.py and table.py: the default calibration meets every target the measurements allow."""
 import json
-import time
 
 import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import pytest
 
-from calibration.calibrate import calibrate, write_params_file, write_report
+from calibration.calibrate import MAX_EVALUATIONS, calibrate, write_params_file, write_report
 from calibration.measurements import load_measurements
 from calibration.table import Row, format_table
 from controller.params import load_params, preset
@@ -19,20 +18,19 @@ RULED_OUT = {
 
 
 @pytest.fixture(scope="module")
-def result():
-    began = time.perf_counter()
-    calibration = calibrate(load_measurements(), preset("paper"), model_physics())
-    return calibration, time.perf_counter() - began
+def calibration():
+    return calibrate(load_measurements(), preset("paper"), model_physics())
 
 
-def test_default_calibration_runs_within_a_minute(result):
-    assert result[1] < 60.0
+def test_the_default_fit_converges_well_inside_its_budget(calibration):
+    # The wall time (goal: under 60 s) is in `make bench`; here the deterministic part of it.
+    assert calibration.fit.evaluations <= MAX_EVALUATIONS // 2
 
 
-def test_the_table_meets_every_target_the_measurements_allow(result):
-    rows = {row.measurement: row for row in result[0].rows}
+def test_the_table_meets_every_target_the_measurements_allow(calibration):
+    rows = {row.measurement: row for row in calibration.rows}
     missed = {name for name, row in rows.items() if not row.within}
-    assert missed == set(RULED_OUT), format_table(result[0].rows)
+    assert missed == set(RULED_OUT), format_table(calibration.rows)
     for name, note in RULED_OUT.items():
         assert note in rows[name].conflict
     assert all(not row.conflict for name, row in rows.items() if name not in RULED_OUT)
@@ -40,8 +38,7 @@ def test_the_table_meets_every_target_the_measurements_allow(result):
     assert rows["s_d, Eq. 5 (fitted to the twin's unequal-duty runs)"].twin < 0.735  # below Newton's ceiling
 
 
-def test_the_controller_gets_the_twins_constants(result):
-    calibration = result[0]
+def test_the_controller_gets_the_twins_constants(calibration):
     motion, steering = calibration.params.motion, calibration.params.steering
     rows = {row.measurement: row for row in calibration.rows}
     assert motion.speed_full_mps == pytest.approx(rows["speed at duty 1"].twin, rel=0.01)
@@ -51,8 +48,7 @@ def test_the_controller_gets_the_twins_constants(result):
     assert calibration.params.perception.range_const_m == rows["range constant, Eq. 14 (yellow)"].twin
 
 
-def test_the_params_file_loads_unchanged_for_the_controller_and_the_twin(result, tmp_path):
-    calibration = result[0]
+def test_the_params_file_loads_unchanged_for_the_controller_and_the_twin(calibration, tmp_path):
     path = write_params_file(tmp_path / "params.toml", calibration.params, calibration.physics, "a test")
     assert path.read_text().startswith("# a test\n")
     assert load_params(path) == calibration.params

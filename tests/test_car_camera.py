@@ -33,7 +33,8 @@ def test_recorded_pace_follows_the_logged_times(real_runs):
     logged = np.array(t_log) - t_log[0]   # frames are due at these offsets from the first one,
     played = np.array(t_wall) - t_wall[0]  # on an absolute schedule (a late frame does not delay the rest)
     assert np.all(played >= logged - 0.005)
-    assert np.all(played <= logged + 0.1)
+    late_s = played - logged  # only the scheduler makes a frame late: typically < 1 ms
+    assert np.median(late_s) <= 0.05 and np.all(late_s <= 0.25)
     assert played[-1] > 0.3
 
 

@@ -80,12 +80,19 @@ def test_telemetry_and_frames_are_on_disk_before_the_next_frame(board, real_runs
 def test_start_stop_button_starts_and_stops_drives_and_shutdown_ends(board, real_runs, tmp_path):
     run_dir = real_runs / "leftTurnKalman"
     shutdowns, states = [], {}
+    camera = ScriptedCamera(run_dir, period_s=0.02)
+
+    def drive_frames(n):
+        """Wait (on a loaded machine too) until the camera has handed out ``n`` more frames."""
+        target, deadline = len(camera.returned_at) + n, time.monotonic() + 10
+        while len(camera.returned_at) < target and time.monotonic() < deadline:
+            time.sleep(0.01)
 
     def script():
         time.sleep(0.1)
         states["idle"] = (board.led("ready"), board.led("active"), board.pwm())
         board.press("start_stop")
-        time.sleep(0.3)
+        drive_frames(8)
         states["driving"] = (board.led("active"), board.pwm())
         t = time.monotonic()
         board.press("start_stop")
@@ -93,12 +100,12 @@ def test_start_stop_button_starts_and_stops_drives_and_shutdown_ends(board, real
         states["stopped"] = (board.led("active"), board.led("error"), board.pwm())
         time.sleep(0.2)
         board.press("start_stop")
-        time.sleep(0.2)
+        drive_frames(8)
         board.press("shutdown", hold_s=TEST_CAR.long_press_s + 0.1)
 
     presser = threading.Thread(target=script)
     presser.start()
-    car = make_car(board, ScriptedCamera(run_dir, period_s=0.02), log_dir=tmp_path / "run",
+    car = make_car(board, camera, log_dir=tmp_path / "run",
                    wait_for_start=True, shutdown=lambda: shutdowns.append(time.monotonic()))
     assert car.run() == 0
     presser.join()
