@@ -9,6 +9,7 @@ solution is c = sum(r / sqrt(A)) / sum(1 / A).
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +19,10 @@ import numpy as np
 
 from controller.params import PerceptionParams
 from controller.perception import detect
+
+LABEL_COLUMNS = ("file", "range_m", "angle_deg")
+NAMED_SKIPS = 3
+"""How many of the images without a ball an error names."""
 
 
 @dataclass(frozen=True)
@@ -65,22 +70,36 @@ def fit_camera(sightings: Sequence[BallSighting]) -> tuple[float, float, float, 
 def read_labels(folder: Path) -> list[tuple[str, float, float]]:
     """(file, range_m, angle_deg) rows of ``folder/labels.csv``."""
     path = folder / "labels.csv"
+    if not folder.is_dir():
+        raise ValueError(f"{folder}: no such folder (expected one with the images and labels.csv)")
     if not path.is_file():
-        raise ValueError(f"{folder}: no labels.csv (columns file, range_m, angle_deg)")
+        raise ValueError(f"{folder}: no labels.csv (columns {', '.join(LABEL_COLUMNS)})")
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not UTF-8 text; expected a CSV with columns {', '.join(LABEL_COLUMNS)}") from None
+    reader = csv.reader(io.StringIO(text, newline=""))
+    header = next(reader, [])
+    missing = set(LABEL_COLUMNS) - set(header)
+    if missing:
+        raise ValueError(f"{path}: missing column(s) {sorted(missing)}")
     rows = []
-    with open(path, newline="", encoding="utf-8") as f:
-        reader = csv.DictReader(f)
-        missing = {"file", "range_m", "angle_deg"} - set(reader.fieldnames or [])
-        if missing:
-            raise ValueError(f"{path}: missing column(s) {sorted(missing)}")
-        for i, row in enumerate(reader, start=2):
-            try:
-                r, a = float(row["range_m"]), float(row["angle_deg"])
-            except ValueError:
-                raise ValueError(f"{path} line {i}: range_m and angle_deg must be numbers") from None
-            if not (math.isfinite(r) and r > 0 and math.isfinite(a)):
-                raise ValueError(f"{path} line {i}: range_m must be > 0 and angle_deg finite")
-            rows.append((row["file"], r, a))
+    for cells in reader:
+        if not cells:
+            continue
+        where = f"{path} line {reader.line_num}"
+        if len(cells) != len(header):
+            raise ValueError(f"{where}: {len(cells)} cell(s), expected {len(header)} ({', '.join(header)})")
+        row = dict(zip(header, cells))
+        try:
+            r, a = float(row["range_m"]), float(row["angle_deg"])
+        except ValueError:
+            raise ValueError(f"{where}: range_m and angle_deg must be numbers") from None
+        if not (math.isfinite(r) and r > 0 and math.isfinite(a)):
+            raise ValueError(f"{where}: range_m must be > 0 and angle_deg finite")
+        rows.append((row["file"], r, a))
+    if not rows:
+        raise ValueError(f"{path}: lists no images")
     return rows
 
 
@@ -102,7 +121,9 @@ def write_labelled(folder: str | Path, frames: Iterable[tuple[str, np.ndarray, f
 def _read_rgb(path: Path) -> np.ndarray:
     import cv2
 
-    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if not path.is_file():
+        raise ValueError(f"{path}: no such image (listed in labels.csv)")
+    bgr = cv2.imdecode(np.fromfile(path, np.uint8), cv2.IMREAD_COLOR)
     if bgr is None:
         raise ValueError(f"{path}: not a readable image")
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
@@ -117,8 +138,12 @@ def sight(name: str, frame: np.ndarray, range_m: float, angle_deg: float,
     return BallSighting(name, range_m, angle_deg, 100.0 * d.x_px / frame.shape[1], d.area_pct)
 
 
-def fit_labelled(frames: Iterable[tuple[str, np.ndarray, float, float]], perception: PerceptionParams) -> CameraFit:
-    """Eq. 13-14 from (name, RGB frame, range_m, angle_deg) of the ball at known places."""
+def fit_labelled(frames: Iterable[tuple[str, np.ndarray, float, float]], perception: PerceptionParams,
+                 *, source: str = "labelled frames") -> CameraFit:
+    """Eq. 13-14 from (name, RGB frame, range_m, angle_deg) of the ball at known places.
+
+    ``source`` names the frames (a folder) in the error raised when the ball is seen in fewer than two.
+    """
     sightings, skipped = [], []
     for name, frame, range_m, angle_deg in frames:
         found = sight(name, frame, range_m, angle_deg, perception)
@@ -126,6 +151,10 @@ def fit_labelled(frames: Iterable[tuple[str, np.ndarray, float, float]], percept
             skipped.append(name)
         else:
             sightings.append(found)
+    if len(sightings) < 2 and skipped:
+        names = ", ".join(skipped[:NAMED_SKIPS]) + (", ..." if len(skipped) > NAMED_SKIPS else "")
+        raise ValueError(f"{source}: the ball was not detected in {len(skipped)} of {len(skipped) + len(sightings)} "
+                         f"images ({names}); Eq. 13 needs it in two or more (check the perception settings)")
     alpha_x, beta0, c, angle_rms, range_rms = fit_camera(sightings)
     return CameraFit(alpha_x, beta0, c, angle_rms, range_rms, len(sightings), tuple(skipped))
 
@@ -133,4 +162,5 @@ def fit_labelled(frames: Iterable[tuple[str, np.ndarray, float, float]], percept
 def fit_camera_folder(folder: str | Path, perception: PerceptionParams) -> CameraFit:
     """Detect the ball in every labelled image of ``folder`` and fit Eq. 13-14."""
     folder = Path(folder)
-    return fit_labelled(((name, _read_rgb(folder / name), r, a) for name, r, a in read_labels(folder)), perception)
+    return fit_labelled(((name, _read_rgb(folder / name), r, a) for name, r, a in read_labels(folder)), perception,
+                        source=str(folder))

@@ -104,8 +104,12 @@ def _entry(cls: type, table: Any, where: str) -> Any:
             raise ValueError(f"{where}.{name}: an uncertainty must be > 0, got {v!r}")
         if name.startswith("duty") and not 0 <= v <= 1:
             raise ValueError(f"{where}.{name}: a duty must be in [0, 1], got {v!r}")
-        if (name.startswith(("speed", "range_const", "alpha_x")) or "area_pct" in name) and v < 0:
+        if (name.startswith(("speed", "range_const", "alpha_x")) or "area_pct" in name or name == "s_d") and v < 0:
             raise ValueError(f"{where}.{name}: must be >= 0, got {v!r}")
+        if "area_pct" in name and v > 100:
+            raise ValueError(f"{where}.{name}: a share of the image must be <= 100 %, got {v!r}")
+        if name in ("theta0_deg", "beta0_deg") and not -90 <= v <= 90:
+            raise ValueError(f"{where}.{name}: an angle from straight ahead must be in [-90, 90] deg, got {v!r}")
         values[name] = float(v)
     return cls(**values)
 
@@ -132,4 +136,6 @@ def measurements_from_dict(data: dict[str, Any]) -> Measurements:
 
 def load_measurements(path: str | Path = DEFAULT_MEASUREMENTS) -> Measurements:
     """Read and validate a measurements file; errors name the file and the entry."""
+    if Path(path).is_dir():
+        raise ValueError(f"{path}: is a directory, expected a TOML file")
     return load_toml(path, measurements_from_dict, "measurements")

@@ -10,10 +10,16 @@ x = A x + U): a run whose filter applied U (``tracker.apply_control``, the `pape
 logs the leader's motion plus the model's error, so the rates of the U it applied are added
 back (``applied``). Log the runs with the ball standing still: a moving ball's rates are in
 the filter's rates too.
+
+The logs are this project's telemetry CSVs (``twin run``, ``follower-car run``). Its filter logs
+a finite state on every frame, coasting ones included, so a rate or a duty that is not a finite
+number is a broken file: ``read_motion_log`` refuses it by file, line and column; it skips nothing.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Mapping, Optional, Sequence
 
 import numpy as np
@@ -21,6 +27,11 @@ from scipy.optimize import least_squares
 
 from controller.params import MotionParams
 from controller.telemetry import read_telemetry
+
+MIN_FRAMES = 3
+"""Frames above the dead band the fit needs: one per constant."""
+LOG_COLUMNS = ("visible", "duty_left", "duty_right", "kf_range_rate", "kf_angle_rate")
+"""The telemetry columns ``motion_rows`` uses; all but ``visible`` must hold finite numbers."""
 
 
 @dataclass(frozen=True)
@@ -31,6 +42,32 @@ class MotionFit:
     sigma: tuple[float, float, float]
     """One-sigma errors of the three, from the Jacobian at the solution."""
     rows: int
+
+
+def read_motion_log(path: str | Path) -> dict[str, np.ndarray]:
+    """The columns ``motion_rows`` uses, from a telemetry CSV; bad input raises ``ValueError`` naming the file."""
+    try:
+        cols = read_telemetry(path)
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not UTF-8 text; expected a telemetry CSV") from None
+    except ValueError as err:  # a ragged, empty or unparsable file
+        raise ValueError(f"{path}: {err}") from None
+    missing = [name for name in LOG_COLUMNS if name not in cols]
+    if missing:
+        raise ValueError(f"{path}: missing column(s) {', '.join(missing)}; motion-fit needs telemetry written "
+                         "by this project's follower (`twin run` or `follower-car run`)")
+    for name in LOG_COLUMNS[1:]:
+        bad = next((i for i, cell in enumerate(cols[name]) if not _finite_number(cell)), None)
+        if bad is not None:
+            raise ValueError(f"{path} line {bad + 2}: {name} is {str(cols[name][bad])!r}, expected a finite number")
+    return {name: cols[name] for name in LOG_COLUMNS}
+
+
+def _finite_number(cell: object) -> bool:
+    try:
+        return math.isfinite(float(cell))
+    except ValueError:
+        return False
 
 
 def motion_rows(cols: Mapping[str, np.ndarray], dead_band_duty: float = 0.6,
@@ -61,8 +98,9 @@ def predicted_rates(x: np.ndarray, left: np.ndarray, right: np.ndarray) -> tuple
 def fit_motion(rows: np.ndarray, range_rate_sigma: float = 0.05, angle_rate_sigma: float = 5.0,
                start: Sequence[float] = (0.5, 5.0, 130.0)) -> MotionFit:
     """Least-squares (s_R, s_d, s_theta) from ``motion_rows``, residuals scaled by their sigmas."""
-    if len(rows) < 3:
-        raise ValueError(f"need at least 3 frames above the dead band to fit s_R, s_d, s_theta; got {len(rows)}")
+    if len(rows) < MIN_FRAMES:
+        raise ValueError(f"need at least {MIN_FRAMES} frames above the dead band to fit s_R, s_d, s_theta; "
+                         f"got {len(rows)}")
     left, right, range_rate, angle_rate = rows.T
 
     def residuals(x: np.ndarray) -> np.ndarray:
@@ -83,5 +121,9 @@ def fit_motion(rows: np.ndarray, range_rate_sigma: float = 0.05, angle_rate_sigm
 def fit_motion_logs(paths: Sequence[str], dead_band_duty: float = 0.6,
                     applied: Optional[MotionParams] = None) -> MotionFit:
     """``fit_motion`` over the rows of several telemetry CSVs (``applied`` as in ``motion_rows``)."""
-    rows = [motion_rows(read_telemetry(p), dead_band_duty, applied) for p in paths]
-    return fit_motion(np.concatenate(rows) if rows else np.zeros((0, 4)))
+    logs = [motion_rows(read_motion_log(p), dead_band_duty, applied) for p in paths]
+    rows = np.concatenate(logs) if logs else np.zeros((0, 4))
+    if len(rows) < MIN_FRAMES:
+        raise ValueError(f"{', '.join(map(str, paths))}: {len(rows)} frame(s) with the ball visible and a duty at "
+                         f"or above the dead band ({dead_band_duty:g}); the fit needs at least {MIN_FRAMES}")
+    return fit_motion(rows)

@@ -26,6 +26,8 @@ def _default():
     (lambda d: d["spin"][1].update(rate=3), r"spin\[1\]\.rate: unknown entry"),
     (lambda d: d["camera"].update(beta0_deg=float("nan")), r"camera\.beta0_deg: expected a finite number"),
     (lambda d: d["camera"].update(range_const_m="far"), r"camera\.range_const_m: expected a finite number"),
+    (lambda d: d["camera"].update(beta0_deg=-120.0), r"camera\.beta0_deg: an angle from straight ahead must be in"),
+    (lambda d: d["ball"].update(green_area_pct_at_1m=150.0), r"ball\.green_area_pct_at_1m: a share of the image"),
     (lambda d: d.pop("ball"), r"ball: missing table"),
     (lambda d: d.update(wheels={}), r"wheels: unknown table"),
     (lambda d: d.update(straight=[]), r"straight: expected one or more"),

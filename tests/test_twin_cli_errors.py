@@ -1,0 +1,171 @@
+"""twin/cli.py: bad input to `twin motion-fit`, `twin camera-fit` and `twin calibrate` ends in one
+line on stderr that names the file and the problem, and exit code 2; never a traceback.
+
+Each bad input is a good one, built here and accepted by the same command (the fixtures check),
+broken in one way. ``capfd`` rather than ``capsys``: it also catches what OpenCV writes to the
+process's stderr.
+"""
+import csv
+import shutil
+from pathlib import Path
+from typing import Callable
+
+import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
+import numpy as np
+import pytest
+
+from calibration.measurements import DEFAULT_MEASUREMENTS
+from controller import Follower, preset
+from controller.telemetry import TelemetryWriter, read_telemetry
+from twin.cli import EXIT_USAGE, main
+
+BROKEN_LINE = 6
+"""The telemetry line (header = 1) the edits break."""
+
+
+def _one_error_line(capfd: pytest.CaptureFixture, argv: list[str]) -> str:
+    code = main(argv)
+    err = capfd.readouterr().err
+    assert code == EXIT_USAGE, err
+    assert "Traceback" not in err and len(err.splitlines()) == 1, err
+    return err.strip()
+
+
+# ---------------------------------------------------------------- motion-fit
+
+@pytest.fixture(scope="module")
+def follower_log(tmp_path_factory) -> Path:
+    """A telemetry.csv the way `follower-car run` writes it: the real Follower, the ball hidden every 7th frame."""
+    path = tmp_path_factory.mktemp("run") / "telemetry.csv"
+    follower = Follower(preset("paper"))
+    with TelemetryWriter(path) as writer:
+        for i in range(40):
+            frame = np.zeros((60, 80, 3), np.uint8)
+            if i % 7 != 3:
+                x = 20 + 5 * i % 40
+                frame[28:31, x:x + 3] = (255, 255, 0)
+            writer.write(follower.step(frame, 0.1 * i).record)
+    assert read_telemetry(path)["coasting"].any()  # coasting frames log finite rates: the log fits
+    assert main(["motion-fit", str(path)]) == 0
+    return path
+
+
+def _set_cell(column: str, value: str) -> Callable[[list[list[str]]], None]:
+    def edit(rows: list[list[str]]) -> None:
+        rows[BROKEN_LINE - 1][rows[0].index(column)] = value
+    return edit
+
+
+def _drop_column(column: str) -> Callable[[list[list[str]]], None]:
+    def edit(rows: list[list[str]]) -> None:
+        j = rows[0].index(column)
+        rows[:] = [row[:j] + row[j + 1:] for row in rows]
+    return edit
+
+
+def _cut_row(rows: list[list[str]]) -> None:
+    rows[BROKEN_LINE - 1] = rows[BROKEN_LINE - 1][:3]
+
+
+def _header_only(rows: list[list[str]]) -> None:
+    del rows[1:]
+
+
+@pytest.mark.parametrize("edit,phrase", [
+    (_drop_column("kf_angle_rate"), "missing column(s) kf_angle_rate; motion-fit needs telemetry written by "
+                                    "this project's follower (`twin run` or `follower-car run`)"),
+    (_set_cell("kf_angle_rate", "fast"), f"line {BROKEN_LINE}: kf_angle_rate is 'fast', expected a finite number"),
+    (_set_cell("kf_range_rate", "nan"), f"line {BROKEN_LINE}: kf_range_rate is 'nan', expected a finite number"),
+    (_set_cell("duty_right", "nan"), f"line {BROKEN_LINE}: duty_right is 'nan', expected a finite number"),
+    (_cut_row, f"line {BROKEN_LINE}: 3 cells"),
+    (_header_only, "0 frame(s) with the ball visible and a duty at or above the dead band"),
+], ids=["missing-column", "text-rate", "nan-rate", "nan-duty", "ragged-row", "no-rows"])
+def test_motion_fit_refuses_a_broken_log(follower_log, tmp_path, capfd, edit, phrase):
+    rows = list(csv.reader(follower_log.open(newline="")))
+    edit(rows)
+    bad = tmp_path / "telemetry.csv"
+    with bad.open("w", newline="") as f:
+        csv.writer(f, lineterminator="\n").writerows(rows)
+    line = _one_error_line(capfd, ["motion-fit", str(bad)])
+    assert line.startswith(f"twin: {bad}") and phrase in line
+
+
+def test_motion_fit_refuses_a_log_that_is_not_utf8(follower_log, tmp_path, capfd):
+    bad = tmp_path / "telemetry.csv"
+    bad.write_bytes(follower_log.read_bytes().replace(b"t_s", b"t_\xe9s", 1))
+    assert _one_error_line(capfd, ["motion-fit", str(bad)]) == f"twin: {bad}: not UTF-8 text; expected a telemetry CSV"
+
+
+def test_motion_fit_refuses_the_2019_cars_log(real_runs, capfd):
+    path = real_runs / "leftTurnKalman" / "telemetry.csv"
+    line = _one_error_line(capfd, ["motion-fit", str(path)])
+    assert line.startswith(f"twin: {path}: missing column(s) visible, duty_left, duty_right, kf_range_rate, "
+                           "kf_angle_rate; motion-fit needs telemetry written by this project's follower")
+
+
+# ---------------------------------------------------------------- camera-fit
+
+@pytest.fixture(scope="module")
+def photos(tmp_path_factory) -> Path:
+    """Five PNGs of a yellow disk at different columns and sizes, with their labels.csv."""
+    cv2 = pytest.importorskip("cv2")
+    folder = tmp_path_factory.mktemp("photos")
+    lines = ["file,range_m,angle_deg"]
+    for i, x_px in enumerate([12, 25, 40, 52, 66]):
+        frame = np.full((240, 320, 3), 70, np.uint8)
+        cv2.circle(frame, (4 * x_px, 120), 6 + i, (0, 255, 255), -1)  # BGR yellow
+        cv2.imwrite(str(folder / f"{i}.png"), frame)
+        lines.append(f"{i}.png,{0.5 + 0.1 * i},{10.0 * i - 20}")
+    (folder / "labels.csv").write_text("\n".join(lines) + "\n")
+    assert main(["camera-fit", str(folder)]) == 0
+    return folder
+
+
+def _append_to_labels(data: bytes) -> Callable[[Path], None]:
+    def edit(folder: Path) -> None:
+        with (folder / "labels.csv").open("ab") as f:
+            f.write(data)
+    return edit
+
+
+def _blank_images(folder: Path) -> None:
+    import cv2
+
+    for image in folder.glob("*.png"):
+        cv2.imwrite(str(image), np.full((240, 320, 3), 70, np.uint8))
+
+
+@pytest.mark.parametrize("edit,named,phrase", [
+    (_append_to_labels(b"a.png,1\n"), "labels.csv",
+     "labels.csv line 7: 2 cell(s), expected 3 (file, range_m, angle_deg)"),
+    (_append_to_labels(b"0.png,0.5,\xe9\n"), "labels.csv",
+     "labels.csv: not UTF-8 text; expected a CSV with columns file, range_m, angle_deg"),
+    (lambda folder: (folder / "2.png").unlink(), "2.png", "2.png: no such image (listed in labels.csv)"),
+    (_blank_images, "", ": the ball was not detected in 5 of 5 images (0.png, 1.png, 2.png, ...)"),
+    (shutil.rmtree, "", ": no such folder"),
+], ids=["short-row", "not-utf8", "missing-image", "no-ball", "no-folder"])
+def test_camera_fit_refuses_a_broken_folder(photos, tmp_path, capfd, edit, named, phrase):
+    folder = shutil.copytree(photos, tmp_path / "photos")
+    edit(folder)
+    line = _one_error_line(capfd, ["camera-fit", str(folder)])
+    assert line.startswith(f"twin: {folder / named}") and phrase in line
+
+
+# ---------------------------------------------------------------- calibrate --measurements
+
+@pytest.mark.parametrize("old,new,phrase", [
+    ("s_d = 5.0", "s_d = -1.0", "speed_decay.s_d: must be >= 0, got -1.0"),
+    ("theta0_deg = 15.0", "theta0_deg = 200.0",
+     "straight_correction.theta0_deg: an angle from straight ahead must be in [-90, 90] deg, got 200.0"),
+], ids=["negative-s_d", "theta0-200"])
+def test_calibrate_refuses_a_measurement_out_of_range(tmp_path, capfd, old, new, phrase):
+    text = DEFAULT_MEASUREMENTS.read_text()
+    assert old in text
+    bad = tmp_path / "my_car.toml"
+    bad.write_text(text.replace(old, new))
+    assert _one_error_line(capfd, ["calibrate", "--measurements", str(bad), "--quiet"]) == f"twin: {bad}: {phrase}"
+
+
+def test_calibrate_refuses_a_directory_as_measurements(tmp_path, capfd):
+    line = _one_error_line(capfd, ["calibrate", "--measurements", str(tmp_path), "--quiet"])
+    assert line == f"twin: {tmp_path}: is a directory, expected a TOML file"
