@@ -17,13 +17,17 @@ import sys
 from pathlib import Path
 from typing import Optional
 
-from twin.sim import Pose2D
+from twin.sim import ORIGIN, Pose2D
 
-DRIVE_START = Pose2D(-2.4, -1.0, 0.0)
-"""Where ``twin drive`` starts: 5.2 m of free floor ahead, between the shelf and the armchair."""
+DRIVE_STARTS = (Pose2D(-2.4, -1.0, 0.0), ORIGIN)
+"""Where ``twin drive`` starts: west, with 5.2 m of free floor ahead between the shelf and the
+armchair (straight runs); if the car runs into the room from there (spins and turns drift into
+the shelf), at the room's middle, with 1.8 m free on every side."""
 MAX_DRIVE_S = 10.0
 """Top speed (0.52 m/s) for this long still stops short of the east wall."""
 DRIVE_SETTLE_S = 1.5
+STILL_MPS, STILL_DPS = 0.005, 0.5
+"""Slower than this (Section III's "no motion" below the dead band, as the calibration judges it) is standing still."""
 
 
 def _base(args: argparse.Namespace):
@@ -63,21 +67,30 @@ def _drive(args: argparse.Namespace) -> int:
     physics = load_physics(args.params) if args.params is not None else model_physics()
     twin = TwinPhysics.from_world(WorldOptions(physics=physics))
     settle_s = min(DRIVE_SETTLE_S, args.duration / 2)
-    motion = measure_motion(twin, args.duty_left, args.duty_right, settle_s=settle_s,
-                            measure_s=args.duration - settle_s, start=DRIVE_START)
-    if motion.bumped:
-        raise ValueError(f"the car ran into the room within {args.duration:g} s at these duties; "
-                         "drive for a shorter --duration")
+    for start in DRIVE_STARTS:
+        motion = measure_motion(twin, args.duty_left, args.duty_right, settle_s=settle_s,
+                                measure_s=args.duration - settle_s, start=start)
+        if not motion.bumped:
+            break
+    else:
+        raise ValueError(f"the car ran into the room within {args.duration:g} s at these duties "
+                         "from every start; drive for a shorter --duration")
     state = twin.drive_state()
-    radius = motion.turn_radius_m
-    turn = "straight" if math.isinf(radius) else f"{abs(radius):.3f} m to the {'left' if radius > 0 else 'right'}"
-    print(f"duty left {args.duty_left:g}, right {args.duty_right:g}, from rest; steady over the last "
-          f"{args.duration - settle_s:g} of {args.duration:g} s:")
+    print(f"duty left {args.duty_left:g}, right {args.duty_right:g}, from rest at ({start.x_m:g}, {start.y_m:g}) m; "
+          f"steady over the last {args.duration - settle_s:g} of {args.duration:g} s:")
     print(f"  forward speed  {motion.speed_mps:.3f} m/s")
     print(f"  yaw rate       {motion.yaw_rate_dps:+.1f} deg/s (counter-clockwise +)")
-    print(f"  turn radius    {turn}")
+    print(f"  turn radius    {_turn_text(motion)}")
     print(f"  motor supply   {state.bus_v:.2f} V out of the L293D, {state.battery_a:.2f} A from the battery")
     return 0
+
+
+def _turn_text(motion) -> str:
+    """The turn radius in words: none when the car stands still, ``straight`` when it does not turn."""
+    if motion.speed_mps < STILL_MPS and abs(motion.yaw_rate_dps) < STILL_DPS:
+        return "none: the car does not move"
+    radius = motion.turn_radius_m
+    return "straight" if math.isinf(radius) else f"{abs(radius):.3f} m to the {'left' if radius > 0 else 'right'}"
 
 
 # ---------------------------------------------------------------- calibrate

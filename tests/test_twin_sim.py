@@ -36,6 +36,15 @@ def test_theta0_of_eq21_straightens_the_car(physics):
     assert abs(straight) < 0.5 * abs(curving)
 
 
+@pytest.mark.parametrize("left,right", [(1.0, 1.0), (0.0, 1.0)])
+def test_steady_motion_does_not_depend_on_the_window_measured(physics, left, right):
+    # 1.5 s is 37.5 steps per twentieth of the window: the time simulated must be the time divided by
+    motions = [measure_motion(physics, left, right, measure_s=s) for s in (1.5, 1.6, 2.0)]
+    for motion in motions[:2]:
+        assert motion.speed_mps == pytest.approx(motions[2].speed_mps, rel=0.005, abs=1e-3)
+        assert motion.yaw_rate_dps == pytest.approx(motions[2].yaw_rate_dps, rel=0.005, abs=0.1)
+
+
 @pytest.mark.parametrize("duty", [0.3, 0.5, 0.55])
 def test_no_motion_below_the_dead_band(physics, duty):
     assert measure_motion(physics, duty, duty).speed_mps < 0.002  # Section III, Eq. 8

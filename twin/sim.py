@@ -413,12 +413,14 @@ def measure_motion(physics: TwinPhysics, duty_left: float, duty_right: float,
     first, yaws, path_m = physics.follower_pose(), [], 0.0
     previous = first
     chunks = 20
+    chunk_steps = max(1, round(measure_s / dt / chunks))
+    measured_s = chunks * chunk_steps * dt  # what was simulated, not what was asked for
     for _ in range(chunks):
-        physics.advance(round(measure_s / dt / chunks))
+        physics.advance(chunk_steps)
         pose = physics.follower_pose()
         path_m += math.hypot(pose.x_m - previous.x_m, pose.y_m - previous.y_m)
         yaws.append(pose.yaw_deg)
         bumped = bumped or physics.follower_bumped()
         previous = pose
     turned_deg = float(np.rad2deg(np.unwrap(np.deg2rad([first.yaw_deg] + yaws)))[-1] - first.yaw_deg)
-    return Motion(path_m / measure_s, turned_deg / measure_s, bumped)
+    return Motion(path_m / measured_s, turned_deg / measured_s, bumped)

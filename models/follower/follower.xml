@@ -33,9 +33,9 @@
              damping, Coulomb, static, Stribeck). The input is the terminal voltage twin.drive computes
              from the duty, the battery and the L293D; the driver's clamp diodes hold it within 1.3 V
              beyond the rails. -->
-        <dcmotor motorconst="0.3527 0.3527" resistance="14.5" lugre="10 0.155 0.00408 0.0744 2.5" ctrlrange="-1.3 10.3"/>
+        <dcmotor motorconst="0.3444 0.3444" resistance="14.5" lugre="10 0.155 0.00502 0.0725 2.5" ctrlrange="-1.3 10.3"/>
         <default class="tt_motor_right">
-          <dcmotor motorconst="0.3692 0.3692"/>
+          <dcmotor motorconst="0.3596 0.3596"/>
         </default>
       </default>
     </default>
@@ -75,13 +75,13 @@
               resolution="80 60" sensorsize="0.0036 0.0027" focalpixel="86.13 86.13" principalpixel="-8.14 0"/>
       <!-- The front axle's toe (euler z of both front wheels, degrees, positive: pointing left), which
            makes the car curve at equal duties: theta_0 = 15 deg (Eq. 21) corrects it. -->
-      <body name="wheel_fl" pos="0.05 0.072 0" euler="0 0 0.439" childclass="wheel">
+      <body name="wheel_fl" pos="0.05 0.072 0" euler="0 0 0.406" childclass="wheel">
         <joint name="tyre_fl" class="tyre_spring"/>
         <joint name="wheel_fl"/>
         <geom name="wheel_fl" class="tyre_contact"/>
         <geom name="wheel_fl_visual" class="tyre_visual"/>
       </body>
-      <body name="wheel_fr" pos="0.05 -0.072 0" euler="0 0 0.439" childclass="wheel">
+      <body name="wheel_fr" pos="0.05 -0.072 0" euler="0 0 0.406" childclass="wheel">
         <joint name="tyre_fr" class="tyre_spring"/>
         <joint name="wheel_fr"/>
         <geom name="wheel_fr" class="tyre_contact"/>
