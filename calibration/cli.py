@@ -46,6 +46,14 @@ def _add_base_options(parser: argparse.ArgumentParser, params_help: str) -> None
     parser.add_argument("--params", type=Path, help=params_help)
 
 
+def _check_can_write(path: Optional[Path], option: str) -> None:
+    """Refuse an output path whose folder is missing before any work is done, not after."""
+    if path is not None and not path.parent.is_dir():
+        raise ValueError(f"{option} {path}: no such folder {path.parent}")
+    if path is not None and path.is_dir():
+        raise ValueError(f"{option} {path}: is a folder, expected a file name")
+
+
 def _print_written(out: Optional[Path], what: str) -> None:
     if out is not None:
         print(f"wrote {out} ({what})")
@@ -97,9 +105,12 @@ def _turn_text(motion) -> str:
 
 def _calibrate(args: argparse.Namespace) -> int:
     from calibration.calibrate import calibrate, write_params_file, write_report
+    from calibration.physics_fit import UNEXPLAINED_SIGMA
     from calibration.measurements import DEFAULT_MEASUREMENTS, load_measurements
     from calibration.table import format_table
 
+    _check_can_write(args.out, "--out")
+    _check_can_write(args.report, "--report")
     measurements_path = args.measurements or DEFAULT_MEASUREMENTS
     measurements = load_measurements(measurements_path)
     params, start = _base(args)
@@ -114,6 +125,13 @@ def _calibrate(args: argparse.Namespace) -> int:
           + (f"; off: {'; '.join(missed)}" if missed else "")
           + (f"; ruled out by the measurements themselves (see the notes): {'; '.join(ruled_out)}" if ruled_out else "")
           + f"; {result.fit.evaluations} twin evaluations, {result.wall_s:.1f} s")
+    unexplained = result.fit.unexplained(measurements)
+    if unexplained:
+        print(f"the fitted motors, gearbox friction and toe leave {'; '.join(unexplained)} more than "
+              f"{UNEXPLAINED_SIGMA:g} sigma off (the optimiser: {result.fit.message}); the model's other values "
+              "cannot make this car. A car slower on the straight than its spins suggest slips more on its floor: "
+              f"lower tyre_friction (now {result.physics.tyre_friction:g}) in the [twin] table of a params file and "
+              "run again with --params")
     header = f"Written by `twin calibrate` from {measurements_path}."
     if args.out is not None:
         write_params_file(args.out, result.params, result.physics, header)
@@ -130,6 +148,7 @@ def _camera_fit(args: argparse.Namespace) -> int:
     from calibration.calibrate import write_params_file
     from calibration.camera_fit import fit_camera_folder
 
+    _check_can_write(args.out, "--out")
     params, physics = _base(args)
     fit = fit_camera_folder(args.folder, params.perception)
     print(f"{fit.used} images used" + (f", ball not found in {', '.join(fit.skipped)}" if fit.skipped else ""))
@@ -149,6 +168,7 @@ def _motion_fit(args: argparse.Namespace) -> int:
     from calibration.calibrate import write_params_file
     from calibration.motion_fit import fit_motion_logs
 
+    _check_can_write(args.out, "--out")
     params, physics = _base(args)
     applied = params.motion if params.tracker.apply_control else None
     fit = fit_motion_logs([str(p) for p in args.logs], params.motion.dead_band_duty, applied)

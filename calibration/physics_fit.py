@@ -11,6 +11,10 @@ What is fitted and why (``models/follower/README.md``, "How faithful"):
 - the gearbox's running (Coulomb) friction: the ratio of the speeds at duty 0.6 and 1.0;
 - the front axle's toe: theta_0, which the motors alone cannot give together with the spins
   (the spins say the left side is the stronger, theta_0 says the right is the faster).
+The tyres' grip is not fitted: for the report's car the four explain every measurement and
+Section III cannot determine it, and a least-squares step in it stalls (its Jacobian column is
+mostly the noise of the spins' slip). Where the four leave a measurement unexplained
+(``PhysicsFit.unexplained``) ``twin calibrate`` says so and what to try.
 The gearbox's static friction is not fitted but solved for: the dead band of the
 measurements (no motion at the highest still duty, motion at the next) puts the start
 between them, where a mean motor's torque at rest, through the sagging battery, equals it. The battery, the L293D and the motor resistance keep their datasheet values.
@@ -33,6 +37,8 @@ from twin.sim import Motion
 
 FITTED = ("motor_constant_left_v_s_per_rad", "motor_constant_right_v_s_per_rad", "gear_coulomb_friction_nm",
           "front_axle_toe_deg")
+UNEXPLAINED_SIGMA = 2.0
+"""A twin more than this many of a measurement's sigmas off it does not explain that measurement."""
 SPAN = 4.0
 """Each fitted parameter stays within this factor of its starting value..."""
 SIGNED_BOUND = {"front_axle_toe_deg": 3.0}
@@ -94,6 +100,12 @@ def observe(physics: FollowerPhysics, measurements: Measurements, steering: Stee
     return Observation(physics, straight, spin, theta0)
 
 
+def residual_names(measurements: Measurements) -> list[str]:
+    """What each entry of ``residuals`` compares, in its order."""
+    return ([f"speed at duty {s.duty:g}" for s in measurements.straight]
+            + [f"spin at duties {s.duty_left:g} / {s.duty_right:g}" for s in measurements.spin] + ["theta_0"])
+
+
 def residuals(observation: Observation, measurements: Measurements) -> np.ndarray:
     """(twin - measured) / sigma for every straight run, spin and theta_0."""
     out = [(o.speed_mps - s.speed_mps) / s.sigma_mps for o, s in zip(observation.straight, measurements.straight)]
@@ -115,6 +127,14 @@ class PhysicsFit:
     cost: float
     """Half the sum of squared residuals."""
     evaluations: int
+    message: str
+    """Why the optimiser stopped (scipy's words)."""
+    residuals: tuple[float, ...]
+    """(twin - measured) / sigma at the fitted parameters, in the order of ``residuals``."""
+
+    def unexplained(self, measurements: Measurements) -> list[str]:
+        """The measurements more than ``UNEXPLAINED_SIGMA`` of their sigmas from the fitted twin."""
+        return [name for name, r in zip(residual_names(measurements), self.residuals) if abs(r) > UNEXPLAINED_SIGMA]
 
 
 def fit_physics(measurements: Measurements, start: FollowerPhysics, steering: SteeringParams, *,
@@ -147,7 +167,8 @@ def fit_physics(measurements: Measurements, start: FollowerPhysics, steering: St
     sol = least_squares(fun, x0, bounds=(lower, upper), diff_step=np.where(signed, SIGNED_STEP, 0.01), x_scale=1.0,
                         max_nfev=max(1, max_evaluations // (len(fitted) + 1)), xtol=1e-4, ftol=1e-6)
     best = seen.get(sol.x.tobytes()) or observe(physics_at(sol.x), measurements, steering)
-    return PhysicsFit(best.physics, best, dict(zip(fitted, _sigma(sol.jac) * scale)), float(sol.cost), len(seen))
+    return PhysicsFit(best.physics, best, dict(zip(fitted, _sigma(sol.jac) * scale)), float(sol.cost), len(seen),
+                      sol.message, tuple(map(float, residuals(best, measurements))))
 
 
 def _sigma(jacobian: np.ndarray) -> np.ndarray:

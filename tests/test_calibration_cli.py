@@ -98,11 +98,37 @@ def test_calibrate_a_users_slower_car(tmp_path, capsys):
     assert params.steering.desired_range_m == preset("paper").steering.desired_range_m
 
 
+def test_a_car_that_slips_more_is_explained_and_fitted_with_less_grip(tmp_path, capsys):
+    """Slower on the straight (0.45 / 0.25 m/s) with the report's spins: the motors alone cannot make it."""
+    text = DEFAULT_MEASUREMENTS.read_text().replace("speed_mps = 0.52", "speed_mps = 0.45")
+    measured = tmp_path / "slippy.toml"
+    measured.write_text(text.replace("speed_mps = 0.31", "speed_mps = 0.25"))
+    assert _run("calibrate", "--measurements", str(measured), "--quiet") == 0
+    printed = capsys.readouterr().out
+    assert "spin at duties 0 / 1" in printed and "lower tyre_friction (now 0.34)" in printed
+    grip = tmp_path / "grip.toml"
+    grip.write_text("[twin]\ntyre_friction = 0.12\n")
+    report = tmp_path / "calib.json"
+    assert _run("calibrate", "--measurements", str(measured), "--params", str(grip), "--report", str(report),
+                "--quiet") == 0
+    assert "lower tyre_friction" not in capsys.readouterr().out
+    table = {row["measurement"]: row for row in json.loads(report.read_text())["table"]}
+    for name in ("speed at duty 1", "speed at duty 0.6", "spin, left 0 / right 1 (CCW +)", "spin, left 1 / right 0 (CCW +)"):
+        assert table[name]["within"], name
+
+
 def test_calibrate_refuses_a_bad_measurements_file(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(DEFAULT_MEASUREMENTS.read_text().replace("sigma_dps = 4.0", "sigma_dps = 0.0", 1))
     with pytest.raises(ValueError, match=r"bad\.toml: spin\[0\]\.sigma_dps: an uncertainty must be > 0"):
         _run("calibrate", "--measurements", str(bad), "--quiet")
+
+
+@pytest.mark.parametrize("command", [["calibrate", "--quiet"], ["camera-fit", "photos"], ["motion-fit", "run.csv"]])
+def test_an_output_into_a_missing_folder_is_refused_before_any_work(tmp_path, command):
+    out = tmp_path / "no_such" / "params.toml"
+    with pytest.raises(ValueError, match=r"--out .*params\.toml: no such folder"):
+        _run(*command, "--out", str(out))
 
 
 def test_camera_fit_from_a_folder_writes_the_constants(tmp_path, capsys):
