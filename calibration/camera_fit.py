@@ -1,14 +1,18 @@
 """Camera constants of Eq. 13-14 from images of the ball at measured ranges and angles.
 
 A folder holds the images (PNG or JPEG, any size) and ``labels.csv`` with the columns
-``file, range_m, angle_deg``. Each image goes through the controller's ``detect``; then
+``file, range_m, angle_deg``; a ``file`` of ``frames.npz#N`` is frame N of a run the car recorded
+in that folder (``follower-car run --save-frames``). Each image goes through the controller's ``detect``; then
 alpha_x and beta_0 are the least-squares line angle = alpha_x (100 x / Nx) + beta_0
-(Eq. 13), and the range constant c minimises sum (r - c / sqrt(A%))^2 (Eq. 14), whose
-solution is c = sum(r / sqrt(A)) / sum(1 / A).
+(Eq. 13), and the range constant c is Eq. 14 fitted in logs, log r = log c - log(A%) / 2:
+c = exp(mean(log(r sqrt(A)))), the geometric mean of r sqrt(A). Each image's relative range
+error weighs the same; least squares in metres would lean on the far images (at 1.5 m a 10 %
+error is five times that at 0.3 m), where the controller does not regulate.
 """
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import math
 from dataclasses import dataclass
@@ -61,7 +65,7 @@ def fit_camera(sightings: Sequence[BallSighting]) -> tuple[float, float, float, 
         raise ValueError("need the ball at two or more different image columns to fit Eq. 13")
     design = np.column_stack([x, np.ones_like(x)])
     (alpha_x, beta0), *_ = np.linalg.lstsq(design, angle, rcond=None)
-    c = float(np.sum(r / np.sqrt(area)) / np.sum(1.0 / area))
+    c = float(np.exp(np.mean(np.log(r) + 0.5 * np.log(area))))
     angle_rms = float(np.sqrt(np.mean((design @ [alpha_x, beta0] - angle) ** 2)))
     range_rms = float(np.sqrt(np.mean((c / np.sqrt(area) - r) ** 2)))
     return float(alpha_x), float(beta0), c, angle_rms, range_rms
@@ -119,14 +123,35 @@ def write_labelled(folder: str | Path, frames: Iterable[tuple[str, np.ndarray, f
 
 
 def _read_rgb(path: Path) -> np.ndarray:
+    """An image file, or ``frames.npz#N``: frame N of a recorded run (``follower-car run --save-frames``)."""
     import cv2
 
+    npz_name, hash_sign, index = path.name.rpartition("#")
+    if hash_sign and npz_name.endswith(".npz"):
+        return _recorded_frame(path.with_name(npz_name), index)
     if not path.is_file():
         raise ValueError(f"{path}: no such image (listed in labels.csv)")
     bgr = cv2.imdecode(np.fromfile(path, np.uint8), cv2.IMREAD_COLOR)
     if bgr is None:
         raise ValueError(f"{path}: not a readable image")
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def _recorded_frame(npz_path: Path, index: str) -> np.ndarray:
+    camera = _recorded_camera(npz_path)
+    if not index.isdigit() or int(index) >= len(camera):
+        raise ValueError(f"{npz_path}#{index}: no such frame (the run has frames 0-{len(camera) - 1})")
+    return camera[int(index)]
+
+
+@functools.lru_cache(maxsize=4)
+def _recorded_camera(npz_path: Path) -> np.ndarray:
+    """The RGB frames of the run whose ``frames.npz`` this is, read once."""
+    from controller.runlog import load_run
+
+    if npz_path.name != "frames.npz" or not npz_path.is_file():
+        raise ValueError(f"{npz_path}: no such recorded run (labels.csv may name a run's frames.npz#N)")
+    return load_run(npz_path.parent).camera
 
 
 def sight(name: str, frame: np.ndarray, range_m: float, angle_deg: float,

@@ -24,6 +24,14 @@ def test_camera_fit_recovers_eq13_and_eq14_from_exact_sightings():
     assert got[3] < 1e-9 and got[4] < 1e-9
 
 
+def test_the_range_constant_weighs_each_sightings_relative_error_alike():
+    # r sqrt(A) of 0.5 at 0.3 m and 0.72 at 1.5 m: Eq. 14 in logs gives their geometric mean, 0.6;
+    # least squares in metres would give 0.703, almost the far one's alone.
+    near = BallSighting("near", 0.3, 0.0, 20.0, (0.5 / 0.3) ** 2)
+    far = BallSighting("far", 1.5, 10.0, 60.0, (0.72 / 1.5) ** 2)
+    assert fit_camera([near, far])[2] == pytest.approx(0.6, rel=1e-12)
+
+
 def test_camera_fit_needs_two_columns():
     s = BallSighting("f", 1.0, 0.0, 50.0, 0.5)
     with pytest.raises(ValueError, match="two or more"):

@@ -6,7 +6,7 @@ import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import numpy as np
 import pytest
 
-from calibration.camera_fit import fit_camera_folder, read_labels, write_labelled
+from calibration.camera_fit import fit_camera_folder, fit_labelled, read_labels, write_labelled
 from calibration.twin_camera import ANGLES_DEG, RANGES_M, BallRenders
 from controller.params import preset
 
@@ -41,6 +41,31 @@ def test_camera_fit_on_rendered_images_finds_the_twins_eq13(frames, tmp_path):
     truth = [f[2] for f in frames]
     assert np.sqrt(np.mean((np.array(predicted) / truth - 1.0) ** 2)) < 0.15  # Eq. 14 holds on the renders
     assert fit.range_const_m == pytest.approx(0.59, rel=0.10)  # the report's constant (Section V, Step 5)
+
+
+def test_camera_fit_reads_the_frames_a_run_recorded(frames, tmp_path):
+    """A run folder as `follower-car run --save-frames` leaves it, labelled by frame number."""
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    n = len(frames)
+    np.savez(run_dir / "frames.npz", camera=np.stack([f[1] for f in frames]), frame=np.arange(n))
+    (run_dir / "telemetry.csv").write_text("t_s,visible,duty_left,duty_right\n"
+                                           + "".join(f"{0.1 * i},1,0.0,0.0\n" for i in range(n)))
+    (run_dir / "labels.csv").write_text("file,range_m,angle_deg\n"
+                                        + "".join(f"frames.npz#{i},{f[2]!r},{f[3]!r}\n" for i, f in enumerate(frames)))
+    from_run = fit_camera_folder(run_dir, PERCEPTION)
+    from_pngs = fit_camera_folder(write_labelled(tmp_path / "pngs", frames), PERCEPTION)
+    assert from_run == from_pngs and from_run.used == n  # PNG is lossless: the same pixels, the same fit
+    (run_dir / "labels.csv").write_text(f"file,range_m,angle_deg\nframes.npz#{n},1.0,0.0\n")
+    with pytest.raises(ValueError, match=rf"frames\.npz#{n}: no such frame \(the run has frames 0-{n - 1}\)"):
+        fit_camera_folder(run_dir, PERCEPTION)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_twins_range_constant_is_the_reports_whatever_the_sensor_noise(seed):
+    with BallRenders("yellow", seed) as renders:
+        fit = fit_labelled(renders.labelled(), PERCEPTION)
+    assert fit.range_const_m == pytest.approx(0.59, rel=0.10)  # the issue's target, at every seed
 
 
 def _areas(frames):
