@@ -73,14 +73,15 @@ def test_circle_range_sits_above_r_d_from_the_followers_lag(circle):
     assert R_D + 0.1 < circle["mean_range_m"] < R_D + 0.45  # the report saw about 0.7 m for r_d = 0.45
 
 
-SEEDS = range(8)
+SEEDS = range(12)
 
 
 @pytest.mark.parametrize("name", ["paper", "flown2019"])
 def test_left_turn_the_filter_finds_the_leader_again_the_raw_law_never(name):
     # Whether a coasting follower meets the truck again after the U-turn hangs on small details
     # (the inner wheels' duty sits near the dead band), so the claim is counted over seeds:
-    # measured 5 of 8 (paper) and 4 of 8 (flown2019) found with the filter, 0 of 8 without.
+    # measured 4 of 12 with the filter for both (paper: seeds 5, 6, 9, 11; flown2019: 1, 2, 4, 7),
+    # 0 of 12 without. A 2.4 % change of the motor constants moved paper's count from 9 to 4.
     base = preset(name)
     runs = {}
     for kalman in (True, False):
