@@ -79,10 +79,10 @@ def read_labels(folder: Path) -> list[tuple[str, float, float]]:
     if not path.is_file():
         raise ValueError(f"{folder}: no labels.csv (columns {', '.join(LABEL_COLUMNS)})")
     try:
-        text = path.read_bytes().decode("utf-8")
+        text = path.read_bytes().decode("utf-8-sig")  # a spreadsheet's "CSV UTF-8" starts with a BOM
     except UnicodeDecodeError:
         raise ValueError(f"{path}: not UTF-8 text; expected a CSV with columns {', '.join(LABEL_COLUMNS)}") from None
-    reader = csv.reader(io.StringIO(text, newline=""))
+    reader = csv.reader(io.StringIO(text, newline=""), skipinitialspace=True)  # "file, range_m, angle_deg" too
     header = next(reader, [])
     missing = set(LABEL_COLUMNS) - set(header)
     if missing:
@@ -139,7 +139,7 @@ def _read_rgb(path: Path) -> np.ndarray:
 
 def _recorded_frame(npz_path: Path, index: str) -> np.ndarray:
     camera = _recorded_camera(npz_path)
-    if not index.isdigit() or int(index) >= len(camera):
+    if not (index.isascii() and index.isdigit()) or int(index) >= len(camera):
         raise ValueError(f"{npz_path}#{index}: no such frame (the run has frames 0-{len(camera) - 1})")
     return camera[int(index)]
 
@@ -180,7 +180,10 @@ def fit_labelled(frames: Iterable[tuple[str, np.ndarray, float, float]], percept
         names = ", ".join(skipped[:NAMED_SKIPS]) + (", ..." if len(skipped) > NAMED_SKIPS else "")
         raise ValueError(f"{source}: the ball was not detected in {len(skipped)} of {len(skipped) + len(sightings)} "
                          f"images ({names}); Eq. 13 needs it in two or more (check the perception settings)")
-    alpha_x, beta0, c, angle_rms, range_rms = fit_camera(sightings)
+    try:
+        alpha_x, beta0, c, angle_rms, range_rms = fit_camera(sightings)
+    except ValueError as err:
+        raise ValueError(f"{source}: {err}") from None
     return CameraFit(alpha_x, beta0, c, angle_rms, range_rms, len(sightings), tuple(skipped))
 
 

@@ -23,6 +23,8 @@ DRIVE_STARTS = (Pose2D(-2.4, -1.0, 0.0), ORIGIN)
 """Where ``twin drive`` starts: west, with 5.2 m of free floor ahead between the shelf and the
 armchair (straight runs); if the car runs into the room from there (spins and turns drift into
 the shelf), at the room's middle, with 1.8 m free on every side."""
+MIN_DRIVE_S = 1.0
+"""Shorter, and the window after the settle is start-up, not steady motion."""
 MAX_DRIVE_S = 10.0
 """Top speed (0.52 m/s) for this long still stops short of the east wall."""
 DRIVE_SETTLE_S = 1.5
@@ -70,8 +72,8 @@ def _drive(args: argparse.Namespace) -> int:
         value = getattr(args, name)
         if not 0.0 <= value <= 1.0:
             raise ValueError(f"--{name.replace('_', '-')}: a duty must be in [0, 1], got {value!r}")
-    if not 0.0 < args.duration <= MAX_DRIVE_S:
-        raise ValueError(f"--duration: must be in (0, {MAX_DRIVE_S:g}] s, got {args.duration!r}")
+    if not MIN_DRIVE_S <= args.duration <= MAX_DRIVE_S:
+        raise ValueError(f"--duration: must be in [{MIN_DRIVE_S:g}, {MAX_DRIVE_S:g}] s, got {args.duration!r}")
     physics = load_physics(args.params) if args.params is not None else model_physics()
     twin = TwinPhysics.from_world(WorldOptions(physics=physics))
     settle_s = min(DRIVE_SETTLE_S, args.duration / 2)
@@ -129,9 +131,9 @@ def _calibrate(args: argparse.Namespace) -> int:
     if unexplained:
         print(f"the fitted motors, gearbox friction and toe leave {'; '.join(unexplained)} more than "
               f"{UNEXPLAINED_SIGMA:g} sigma off (the optimiser: {result.fit.message}); the model's other values "
-              "cannot make this car. A car slower on the straight than its spins suggest slips more on its floor: "
-              f"lower tyre_friction (now {result.physics.tyre_friction:g}) in the [twin] table of a params file and "
-              "run again with --params")
+              "cannot make this car. Try another tyre_friction (now "
+              f"{result.physics.tyre_friction:g}) in the [twin] table of a params file and run again with --params: "
+              "a car slower on the straight than its spins suggest slips more on its floor and needs less")
     header = f"Written by `twin calibrate` from {measurements_path}."
     if args.out is not None:
         write_params_file(args.out, result.params, result.physics, header)

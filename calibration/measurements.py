@@ -136,6 +136,4 @@ def measurements_from_dict(data: dict[str, Any]) -> Measurements:
 
 def load_measurements(path: str | Path = DEFAULT_MEASUREMENTS) -> Measurements:
     """Read and validate a measurements file; errors name the file and the entry."""
-    if Path(path).is_dir():
-        raise ValueError(f"{path}: is a directory, expected a TOML file")
     return load_toml(path, measurements_from_dict, "measurements")

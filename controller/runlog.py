@@ -6,6 +6,7 @@ this project's telemetry columns so that both kinds of run compare the same way.
 """
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
@@ -62,7 +63,10 @@ def load_run(run_dir: str | Path) -> RecordedRun:
     csv_path = path / "telemetry.csv"
     if not csv_path.is_file():
         raise ValueError(f"{path}: no telemetry.csv (a run folder holds frames.npz and telemetry.csv)")
-    columns = parse_telemetry(csv_path.read_text(encoding="utf-8"))
+    try:
+        columns = parse_telemetry(csv_path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise ValueError(f"{csv_path}: not UTF-8 text; expected a telemetry CSV") from None
     is_2019 = "time_s" in columns and "leader_visible" in columns
     log = ({ours: columns[theirs] for theirs, ours in LOG2019_COLUMNS.items() if theirs in columns}
            if is_2019 else columns)
@@ -78,7 +82,7 @@ def load_run(run_dir: str | Path) -> RecordedRun:
             with np.load(npz_path) as npz:
                 camera = npz["camera"]
                 mask = npz["mask"].astype(bool) if "mask" in npz.files else None
-        except (OSError, ValueError, KeyError) as err:
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile) as err:
             raise ValueError(f"{npz_path}: unreadable ({err})") from None
         if camera.ndim != 4 or camera.shape[-1] != 3 or camera.dtype != np.uint8:
             raise ValueError(f"{npz_path}: 'camera' must be (N, H, W, 3) uint8, got {camera.shape} {camera.dtype}")

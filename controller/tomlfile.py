@@ -18,6 +18,8 @@ def load_toml(path: str | Path, build: Callable[[dict[str, Any]], T], what: str)
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ValueError(f"{path}: no such {what} file") from None
+    except IsADirectoryError:
+        raise ValueError(f"{path}: is a directory, expected a TOML file") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
         raise ValueError(f"{path}: not valid TOML: {err}") from None
     try:

@@ -105,13 +105,13 @@ def test_a_car_that_slips_more_is_explained_and_fitted_with_less_grip(tmp_path, 
     measured.write_text(text.replace("speed_mps = 0.31", "speed_mps = 0.25"))
     assert _run("calibrate", "--measurements", str(measured), "--quiet") == 0
     printed = capsys.readouterr().out
-    assert "spin at duties 0 / 1" in printed and "lower tyre_friction (now 0.34)" in printed
+    assert "spin at duties 0 / 1" in printed and "Try another tyre_friction (now 0.34)" in printed
     grip = tmp_path / "grip.toml"
     grip.write_text("[twin]\ntyre_friction = 0.12\n")
     report = tmp_path / "calib.json"
     assert _run("calibrate", "--measurements", str(measured), "--params", str(grip), "--report", str(report),
                 "--quiet") == 0
-    assert "lower tyre_friction" not in capsys.readouterr().out
+    assert "tyre_friction (now" not in capsys.readouterr().out
     table = {row["measurement"]: row for row in json.loads(report.read_text())["table"]}
     for name in ("speed at duty 1", "speed at duty 0.6", "spin, left 0 / right 1 (CCW +)", "spin, left 1 / right 0 (CCW +)"):
         assert table[name]["within"], name

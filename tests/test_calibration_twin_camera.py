@@ -79,7 +79,13 @@ def test_the_balls_share_of_the_image_at_1_m():
         green_pct = green.area_pct(dataclasses.replace(PERCEPTION, color="green"))
     with BallRenders("yellow") as yellow:
         yellow_pct = yellow.area_pct(PERCEPTION)
-    disk_pct = 100 * math.pi * (86.13 * math.tan(math.asin(0.035)))**2 / 4800  # the 7 cm ball's full disk
+        model = yellow.physics.model.ptr
+        cam = model.camera("follower/onboard").id
+        width_px, height_px = model.cam_resolution[cam]
+        focal_px = model.cam_intrinsic[cam][0] / model.cam_sensorsize[cam][0] * width_px
+        radius_m = model.geom("truck/ball_yellow").size[0]
+    # The model's 7 cm ball at 1 m through the model's camera, as a full disk
+    disk_pct = 100 * math.pi * (focal_px * math.tan(math.asin(radius_m / 1.0))) ** 2 / (width_px * height_px)
     assert disk_pct == pytest.approx(0.59, abs=0.01)  # what the report gives for the yellow ball at 1 m
     assert green_pct == pytest.approx(0.48, abs=0.05)  # Section III
     assert 0.3 < yellow_pct < disk_pct  # the 0.8 x peak threshold keeps the lit core, not the shaded rim

@@ -169,3 +169,69 @@ def test_calibrate_refuses_a_measurement_out_of_range(tmp_path, capfd, old, new,
 def test_calibrate_refuses_a_directory_as_measurements(tmp_path, capfd):
     line = _one_error_line(capfd, ["calibrate", "--measurements", str(tmp_path), "--quiet"])
     assert line == f"twin: {tmp_path}: is a directory, expected a TOML file"
+
+
+def test_params_that_are_a_directory_are_refused_by_name(tmp_path, capfd):
+    line = _one_error_line(capfd, ["drive", "--duty-left", "1", "--duty-right", "1", "--params", str(tmp_path)])
+    assert line == f"twin: {tmp_path}: is a directory, expected a TOML file"
+
+
+def test_a_twin_table_that_makes_the_simulation_diverge_is_named(tmp_path, capfd):
+    bad = tmp_path / "params.toml"
+    bad.write_text("[twin]\nmotor_constant_left_v_s_per_rad = 1e6\n")  # valid (> 0), but MuJoCo blows up
+    assert main(["drive", "--duty-left", "1", "--duty-right", "1", "--params", str(bad)]) == EXIT_USAGE
+    err = capfd.readouterr().err
+    assert "Traceback" not in err
+    assert "twin: the simulation diverged (Physics state is invalid" in err and f"[twin] values of {bad}" in err
+
+
+def test_drive_refuses_a_run_too_short_to_be_steady(capfd):
+    line = _one_error_line(capfd, ["drive", "--duty-left", "1", "--duty-right", "1", "--duration", "0.5"])
+    assert line == "twin: --duration: must be in [1, 10] s, got 0.5"
+
+
+# ---------------------------------------------------------------- camera-fit on a recorded run
+
+@pytest.fixture(scope="module")
+def recorded(real_runs, tmp_path_factory) -> Path:
+    """A run folder the car recorded, labelled by frame number, with a header typed with spaces."""
+    folder = shutil.copytree(real_runs / "leftTurnKalman", tmp_path_factory.mktemp("rec") / "run")
+    (folder / "labels.csv").write_text("file, range_m, angle_deg\n" + "".join(
+        f"frames.npz#{i}, {r}, {a}\n" for i, r, a in ((0, 0.78, 3.5), (20, 0.57, -23.4), (30, 0.6, -10.0))))
+    assert main(["camera-fit", str(folder)]) == 0
+    return folder
+
+
+def test_camera_fit_reads_a_spreadsheets_labels_with_a_bom(recorded, tmp_path, capfd):
+    folder = shutil.copytree(recorded, tmp_path / "run")
+    (folder / "labels.csv").write_bytes(b"\xef\xbb\xbf" + (recorded / "labels.csv").read_bytes())
+    assert main(["camera-fit", str(folder)]) == 0, capfd.readouterr().err
+
+
+@pytest.mark.parametrize("label,named,phrase", [
+    ("frames.npz#abc", "frames.npz#abc", "no such frame (the run has frames 0-90)"),
+    ("frames.npz#\u00b2", "frames.npz#\u00b2", "no such frame (the run has frames 0-90)"),
+    ("frames.npz#-1", "frames.npz#-1", "no such frame (the run has frames 0-90)"),
+    ("frames.npz#91", "frames.npz#91", "no such frame (the run has frames 0-90)"),
+], ids=["text", "superscript", "negative", "past-the-end"])
+def test_camera_fit_refuses_a_frame_the_run_does_not_have(recorded, tmp_path, capfd, label, named, phrase):
+    folder = shutil.copytree(recorded, tmp_path / "run")
+    with (folder / "labels.csv").open("a", encoding="utf-8") as f:
+        f.write(f"{label}, 1.0, 0.0\n")
+    line = _one_error_line(capfd, ["camera-fit", str(folder)])
+    assert line == f"twin: {folder / named}: {phrase}"
+
+
+def test_camera_fit_refuses_a_truncated_frames_npz(recorded, tmp_path, capfd):
+    folder = shutil.copytree(recorded, tmp_path / "run")
+    npz = folder / "frames.npz"
+    npz.write_bytes(npz.read_bytes()[:2000])
+    line = _one_error_line(capfd, ["camera-fit", str(folder)])
+    assert line.startswith(f"twin: {npz}: unreadable")
+
+
+def test_camera_fit_names_the_folder_when_one_frame_is_labelled(recorded, tmp_path, capfd):
+    folder = shutil.copytree(recorded, tmp_path / "run")
+    (folder / "labels.csv").write_text("file,range_m,angle_deg\nframes.npz#0,0.78,3.5\n")
+    line = _one_error_line(capfd, ["camera-fit", str(folder)])
+    assert line == f"twin: {folder}: need the ball at two or more different image columns to fit Eq. 13"

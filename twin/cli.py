@@ -172,12 +172,19 @@ def _list() -> None:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of ``twin``; returns the exit code."""
     args = _parser().parse_args(argv)
+    from dm_control.rl.control import PhysicsError
+
     from twin.gl import NoGLBackend
 
     try:
         code = args.handler(args)
     except (ValueError, NoGLBackend, OSError) as err:
         print(f"twin: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    except PhysicsError as err:  # MuJoCo's warning that the state blew up, as dm_control raises it
+        source = f" of {args.params}" if getattr(args, "params", None) else ""
+        print(f"twin: the simulation diverged ({str(err).splitlines()[0]}); check the [twin] values{source}",
+              file=sys.stderr)
         return EXIT_USAGE
     return code or 0
 
