@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import Optional
 
-from twin.sim import ORIGIN, Pose2D
+from twin.sim import ORIGIN, Motion, Pose2D
 
 DRIVE_STARTS = (Pose2D(-2.4, -1.0, 0.0), ORIGIN)
 """Where ``twin drive`` starts: west, with 5.2 m of free floor ahead between the shelf and the
@@ -95,7 +95,7 @@ def _drive(args: argparse.Namespace) -> int:
     return 0
 
 
-def _turn_text(motion) -> str:
+def _turn_text(motion: Motion) -> str:
     """The turn radius in words: none when the car stands still, ``straight`` when it does not turn."""
     if motion.speed_mps < STILL_MPS and abs(motion.yaw_rate_dps) < STILL_DPS:
         return "none: the car does not move"
