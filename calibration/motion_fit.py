@@ -46,12 +46,7 @@ class MotionFit:
 
 def read_motion_log(path: str | Path) -> dict[str, np.ndarray]:
     """The columns ``motion_rows`` uses, from a telemetry CSV; bad input raises ``ValueError`` naming the file."""
-    try:
-        cols = read_telemetry(path)
-    except UnicodeDecodeError:
-        raise ValueError(f"{path}: not UTF-8 text; expected a telemetry CSV") from None
-    except ValueError as err:  # a ragged, empty or unparsable file
-        raise ValueError(f"{path}: {err}") from None
+    cols = read_telemetry(path)
     missing = [name for name in LOG_COLUMNS if name not in cols]
     if missing:
         raise ValueError(f"{path}: missing column(s) {', '.join(missing)}; motion-fit needs telemetry written "

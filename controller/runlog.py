@@ -13,7 +13,7 @@ from typing import Optional
 
 import numpy as np
 
-from controller.telemetry import parse_telemetry
+from controller.telemetry import read_telemetry
 
 LOG2019_COLUMNS = {
     "time_s": "t_s",
@@ -63,10 +63,7 @@ def load_run(run_dir: str | Path) -> RecordedRun:
     csv_path = path / "telemetry.csv"
     if not csv_path.is_file():
         raise ValueError(f"{path}: no telemetry.csv (a run folder holds frames.npz and telemetry.csv)")
-    try:
-        columns = parse_telemetry(csv_path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise ValueError(f"{csv_path}: not UTF-8 text; expected a telemetry CSV") from None
+    columns = read_telemetry(csv_path)
     is_2019 = "time_s" in columns and "leader_visible" in columns
     log = ({ours: columns[theirs] for theirs, ours in LOG2019_COLUMNS.items() if theirs in columns}
            if is_2019 else columns)

@@ -143,9 +143,19 @@ def _column_array(name: str, cells: list[str]) -> np.ndarray:
 
 
 def read_telemetry(path: str | Path) -> dict[str, np.ndarray]:
-    """Columns of a telemetry CSV as arrays (bool, int64, float64, or object for text)."""
-    text = Path(path).read_text(encoding="utf-8")
-    return parse_telemetry(text)
+    """Columns of a telemetry CSV as arrays (bool, int64, float64, or object for text).
+
+    A file that is not UTF-8, empty or ragged raises ``ValueError`` starting with its path.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not UTF-8 text; expected a telemetry CSV") from None
+    try:
+        return parse_telemetry(text)
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
 
 
 def parse_telemetry(text: str) -> dict[str, np.ndarray]:

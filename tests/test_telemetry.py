@@ -64,3 +64,14 @@ def test_same_input_same_bytes(tmp_path):
             for r in _records():
                 w.write(r)
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+
+
+def test_a_broken_telemetry_file_is_named_in_the_error(tmp_path):
+    ragged = tmp_path / "ragged.csv"
+    ragged.write_text("t_s,visible\n0.0,1\n0.1\n")
+    with pytest.raises(ValueError, match=r"ragged\.csv: telemetry line 3: 1 cells, header has 2"):
+        read_telemetry(ragged)
+    latin = tmp_path / "latin.csv"
+    latin.write_bytes("t_s,visible\n0.0,\xe9\n".encode("latin-1"))
+    with pytest.raises(ValueError, match=r"latin\.csv: not UTF-8 text; expected a telemetry CSV"):
+        read_telemetry(latin)
