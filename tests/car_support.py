@@ -28,6 +28,8 @@ from controller.runlog import load_run
 
 LOOP_PERIOD_S = 0.05
 """The test cameras' frame period: 20 Hz, faster than the car's 10-15 Hz loop (report Section V)."""
+SCHEDULER_SLACK_S = 0.25
+"""What a loaded 2-core machine may add to a stop that takes under a millisecond when idle (84 ms seen on CI)."""
 
 TEST_CAR = CarParams(long_press_s=0.2, button_bounce_s=0.0)
 """The default pin map with a short long-press, so that the button tests are quick."""

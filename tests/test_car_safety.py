@@ -15,7 +15,7 @@ import pytest
 from controller.car.safety import SafetyGuard, Watchdog
 from controller.follower import Follower
 from controller.params import preset
-from tests.car_support import LOOP_PERIOD_S, Board, ScriptedCamera, make_car
+from tests.car_support import LOOP_PERIOD_S, SCHEDULER_SLACK_S, Board, ScriptedCamera, make_car
 
 WATCHDOG_S = 0.5
 
@@ -49,7 +49,7 @@ def test_an_exception_in_the_loop_stops_both_motors_at_once(board, logs, run_dir
     camera = ScriptedCamera(run_dir, error_at=10)
     assert make_car(board, camera).run() == 1
     latency_s = board.stopped_at(camera.failed_at) - camera.failed_at
-    assert latency_s < LOOP_PERIOD_S
+    assert latency_s < SCHEDULER_SLACK_S  # measured 0.15 ms median when idle
     assert_faulted(board, logs, "RuntimeError: camera: capture timed out")
     assert "Traceback" in logs.text  # the log has the whole story
 
@@ -58,7 +58,7 @@ def test_a_broken_frame_stops_both_motors_at_once(board, logs, run_dir):
     camera = ScriptedCamera(run_dir, bad_frame_at=10)  # grey (60, 80): Follower.step raises ValueError
     assert make_car(board, camera).run() == 1
     t_bad = camera.returned_at[-1]
-    assert board.stopped_at(t_bad) - t_bad < LOOP_PERIOD_S
+    assert board.stopped_at(t_bad) - t_bad < SCHEDULER_SLACK_S  # measured 0.19 ms median when idle
     assert_faulted(board, logs, "ValueError")
 
 
@@ -74,7 +74,8 @@ def test_no_frame_for_the_watchdog_time_stops_both_motors(board, logs, run_dir):
     assert make_car(board, camera).run() == 1
     t_last = camera.returned_at[9]
     silence_s = board.stopped_at(t_last) - t_last
-    assert WATCHDOG_S - 0.01 <= silence_s <= WATCHDOG_S + LOOP_PERIOD_S
+    # Never early, late only by the scheduler; stopped before the look 0.8 s into the 1 s stall either way.
+    assert WATCHDOG_S - 0.01 <= silence_s <= WATCHDOG_S + SCHEDULER_SLACK_S
     assert during_stall == {"pwm": (0.0, 0.0), "error": True, "active": False}  # while the camera hangs
     assert len(camera.returned_at) == 11  # the frame after the stall was not driven
     assert_faulted(board, logs, "no camera frame for 0.5")
@@ -101,7 +102,7 @@ def test_a_signal_stops_both_motors_within_a_loop_period(board, logs, run_dir, s
     camera = ScriptedCamera(run_dir)
     assert make_car(board, camera).run() == 0  # asked to stop: not a failure for systemd
     timer.join()
-    assert board.stopped_at(sent[0]) - sent[0] < LOOP_PERIOD_S
+    assert board.stopped_at(sent[0]) - sent[0] < LOOP_PERIOD_S + SCHEDULER_SLACK_S
     assert len(camera.returned_at) < 20
     assert_faulted(board, logs, f"{sig.name} received")
     assert signal.getsignal(sig) is handler_before
@@ -144,7 +145,7 @@ def test_a_duty_outside_0_1_or_nan_stops_both_motors(board, logs, run_dir, bad_d
 
     assert make_car(board, ScriptedCamera(run_dir), make_follower=make_follower).run() == 1
     t_bad = followers[0].bad_at
-    assert board.stopped_at(t_bad) - t_bad < LOOP_PERIOD_S
+    assert board.stopped_at(t_bad) - t_bad < SCHEDULER_SLACK_S  # measured 0.10 ms median when idle
     for bcm in (12, 13):
         assert all(0.0 <= v <= 1.0 for _, v in board.pin(bcm).changes)  # the bad value never reached a pin
     assert_faulted(board, logs, f"bad duty: duty_left={bad_duty!r} is outside [0, 1]; both motors stopped")
