@@ -9,14 +9,15 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 
 
-def shared_dir() -> Path:
-    """``$FOLLOWER_SHARED`` or the ``shared/`` folder beside the repository."""
-    return Path(os.environ.get("FOLLOWER_SHARED", REPO.parent / "shared"))
+def real_runs_dir() -> Path:
+    """The recorded runs: ``$FOLLOWER_SHARED/data/real_runs`` when set, else the copy in the repository."""
+    shared = os.environ.get("FOLLOWER_SHARED")
+    return Path(shared) / "data" / "real_runs" if shared else REPO / "data" / "real_runs"
 
 
 @pytest.fixture(scope="session")
 def real_runs() -> Path:
-    path = shared_dir() / "data" / "real_runs"
+    path = real_runs_dir()
     if not (path / "leftTurnKalman" / "frames.npz").is_file():
-        pytest.fail(f"the recorded runs are missing: expected {path} (set FOLLOWER_SHARED to the shared/ folder)")
+        pytest.fail(f"the recorded runs are missing: expected {path}")
     return path
