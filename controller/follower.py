@@ -8,15 +8,21 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import NamedTuple, Optional
+from numbers import Real
+from typing import Any, NamedTuple, Optional
 
 import numpy as np
 
 from controller.params import Params, preset
 from controller.perception import Detection, detect
-from controller.steering import STOP, Duties, steer
+from controller.steering import STOP, STOP_COAST_LIMIT, STOP_NO_BALL, Duties, steer, stop
 from controller.telemetry import TelemetryRecord
+from controller.tomlfile import brief
 from controller.tracker import Tracker
+
+MAX_ABS_TIME_S = 1e12
+"""Frame times beyond +-1e12 s (31,700 years) are refused: seconds since boot or since 1970 fit
+with 0.1 ms to spare, and no step of the filter can overflow (Eq. 16 squares dt)."""
 
 
 class Command(NamedTuple):
@@ -32,7 +38,10 @@ class Follower:
     """The car's brain. Feed it frames with their capture times; send its duties to the motors.
 
     With the filter on, every frame predicts and a visible ball updates; the law steers
-    from the filter. With it off, the raw measurement steers and a frame without one
+    from the filter. Once the ball has been out of sight for longer than
+    ``tracker.max_coast_s`` (counted from the first frame until it is first seen), the step
+    commands a stop and restarts the filter from x_0, P_0 on every frame until the ball is
+    seen again (a gap between frames that long does the same). With it off, the raw measurement steers and a frame without one
     commands a stop; the filter then still runs on the visible frames alone (dt since
     the last visible one), as the 2019 car did for its log, but drives nothing.
 
@@ -64,6 +73,7 @@ class Follower:
         self._frame = 0
         self._t_prev_s: Optional[float] = None
         self._t_filtered_s: Optional[float] = None
+        self._t_seen_s: Optional[float] = None
         self._duties: Duties = STOP
 
     def step(self, frame: np.ndarray, t_s: float) -> Command:
@@ -73,24 +83,46 @@ class Follower:
     def step_detection(self, detection: Detection, t_s: float) -> Command:
         """One control step on a detection made elsewhere (a replayed log, a test)."""
         t_s = self._check_time(t_s)
+        if self._t_seen_s is None:
+            self._t_seen_s = t_s
         if self.kalman_on:
-            self._filter(detection, t_s, self._t_prev_s)
-            duties = steer(self.tracker.range_m, self.tracker.angle_deg, self.params.steering)
+            duties = self._steer_filtered(detection, t_s, blind_s=t_s - self._t_seen_s)
         elif detection.visible:
             self._filter(detection, t_s, self._t_filtered_s)
             duties = steer(detection.range_m, detection.angle_deg, self.params.steering)
         else:
-            duties = STOP
+            duties = stop(STOP_NO_BALL)
         record = self._record(detection, t_s, duties)
         self._t_prev_s = t_s
+        if detection.visible:
+            self._t_seen_s = t_s
         self._duties = duties
         self._frame += 1
         return Command(duties.duty_left, duties.duty_right, record, detection)
 
-    def _check_time(self, t_s: float) -> float:
-        t_s = float(t_s)
+    def _steer_filtered(self, detection: Detection, t_s: float, blind_s: float) -> Duties:
+        """Steps 6-7 with the filter on; blind for longer than ``max_coast_s``: a stop, the filter restarted."""
+        if blind_s <= self.params.tracker.max_coast_s:
+            self._filter(detection, t_s, self._t_prev_s)
+        else:
+            self.tracker.reset()
+            self._filter(detection, t_s, None)  # as on the first frame
+            if not detection.visible:
+                return stop(STOP_COAST_LIMIT)
+        return steer(self.tracker.range_m, self.tracker.angle_deg, self.params.steering)
+
+    def _check_time(self, t_s: Any) -> float:
+        """``t_s`` as a float; ``ValueError`` unless a real number within +-``MAX_ABS_TIME_S``, not earlier than the last."""
+        if isinstance(t_s, bool) or not isinstance(t_s, Real):
+            raise ValueError(f"frame time must be a real number of seconds, got {brief(t_s)}")
+        try:
+            t_s = float(t_s)
+        except OverflowError:
+            raise ValueError(f"frame time must be finite, got {brief(t_s)}") from None
         if not math.isfinite(t_s):
             raise ValueError(f"frame time must be finite, got {t_s!r}")
+        if abs(t_s) > MAX_ABS_TIME_S:
+            raise ValueError(f"frame time {t_s!r} s is beyond +-{MAX_ABS_TIME_S:g} s")
         if self._t_prev_s is not None and t_s < self._t_prev_s:
             raise ValueError(f"frame time went backwards: {t_s!r} s after {self._t_prev_s!r} s")
         return t_s
@@ -114,4 +146,5 @@ class Follower:
             y_px=d.y_px, area_pct=d.area_pct, range_sigma_m=d.range_sigma_m, peak_score=d.peak_score,
             coasting=self.kalman_on and not d.visible,
             throttle_duty=duties.throttle_duty, command_angle_deg=duties.command_angle_deg,
+            stop_reason=duties.stop_reason,
         )

@@ -15,42 +15,84 @@ import dataclasses
 import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Mapping, Optional
 
-from controller.tomlfile import load_toml
+from controller.tomlfile import brief
 
 COLORS = ("yellow", "green")
 POSITION_METHODS = ("peak", "centroid")
 MASK_METRICS = ("euclidean", "l1")
 
 
+# ---------------------------------------------------------------- field metadata
+
+@dataclass(frozen=True)
+class Bound:
+    """A closed or half-open interval of physically meaningful values."""
+
+    low: float
+    high: float
+    low_open: bool = False
+    high_open: bool = False
+
+    def __contains__(self, value: float) -> bool:
+        above = value > self.low if self.low_open else value >= self.low
+        below = value < self.high if self.high_open else value <= self.high
+        return above and below
+
+    def __str__(self) -> str:
+        return f"{'(' if self.low_open else '['}{self.low:g}, {self.high:g}{')' if self.high_open else ']'}"
+
+
+def number(default: Any, unit: str, low: float, high: float, eq: str, *, low_open: bool = False,
+           high_open: bool = False) -> Any:
+    """A float field in [low, high] (or half-open) with its unit and the report's equation; a None default: optional."""
+    return field(default=default, metadata={"unit": unit, "bound": Bound(low, high, low_open, high_open), "eq": eq,
+                                            "optional": default is None})
+
+
+def numbers4(default: tuple[float, ...], units: tuple[str, ...], bounds: tuple[Bound, ...], eq: str) -> Any:
+    """A field of four floats (a state or a diagonal), each with its unit and bound."""
+    return field(default=default, metadata={"unit": units, "bound": bounds, "eq": eq})
+
+
+def flag(default: bool, eq: str) -> Any:
+    """A true/false field."""
+    return field(default=default, metadata={"eq": eq, "flag": True})
+
+
+def choice(default: str, choices: tuple[str, ...], eq: str) -> Any:
+    """A field holding one of a few names."""
+    return field(default=default, metadata={"eq": eq, "choices": choices})
+
+
 @dataclass(frozen=True)
 class PerceptionParams:
     """Frame -> detection, Eq. 9-15."""
 
-    color: str = "yellow"
+    color: str = choice("yellow", COLORS, "Eq. 9")
     """Which score map of Eq. 9: ``yellow`` or ``green``."""
-    p_min_yellow: float = 0.2
+    p_min_yellow: float = number(0.2, "score", 0, 1, "Eq. 10", low_open=True)
     """Eq. 10: the yellow ball is not visible when the peak score is below this."""
-    p_min_green: float = 0.98
+    p_min_green: float = number(0.98, "score", 0, 1, "Eq. 10", low_open=True)
     """Eq. 10: the same for the green ball."""
-    alpha_rel: float = 0.8
+    alpha_rel: float = number(0.8, "fraction of the peak", 0, 1, "Eq. 11", low_open=True)
     """Eq. 11: a pixel belongs to the ball when its score is >= alpha_rel x peak (0.7-0.9 worked)."""
-    mask_radius_frac: float = 0.15
-    """Eq. 11: R_s = mask_radius_frac x (Nx + Ny) / 2 pixels (10.5 px at 80x60)."""
-    mask_metric: str = "euclidean"
+    mask_radius_frac: float = number(0.15, "fraction of (Nx + Ny) / 2", 0, 2, "Eq. 11", low_open=True)
+    """Eq. 11: R_s = mask_radius_frac x (Nx + Ny) / 2 pixels (10.5 px at 80x60; 2 covers any image)."""
+    mask_metric: str = choice("euclidean", MASK_METRICS, "Eq. 11")
     """Eq. 11 distance to the peak: ``euclidean`` (the report's r_p^2 < R_s^2) or ``l1`` (city block)."""
-    position: str = "peak"
+    position: str = choice("peak", POSITION_METHODS, "Eq. 10")
     """Eq. 10 / Step 2: ball column from the ``peak`` pixel or the mask ``centroid``."""
-    min_area_pct: float = 0.0
+    min_area_pct: float = number(0.0, "% of the image", 0, 100, "Eq. 12", high_open=True)
     """Smallest mask, in % of the image, still declared visible (the flown car: 0.1 %)."""
-    alpha_x_deg_per_pct: float = 0.495
-    """Eq. 13: degrees of azimuth per % of the image width."""
-    beta0_deg: float = -29.2
+    alpha_x_deg_per_pct: float = number(0.495, "deg per % of the width", 0, 3.6, "Eq. 13", low_open=True)
+    """Eq. 13: degrees of azimuth per % of the image width (3.6: a 360 deg view)."""
+    beta0_deg: float = number(-29.2, "deg", -180, 180, "Eq. 13")
     """Eq. 13: azimuth of the image's left edge."""
-    range_const_m: float = 0.59
+    range_const_m: float = number(0.59, "m x sqrt(%)", 1e-3, 100, "Eq. 14")
     """Eq. 14 (the report's first alpha_r): range = range_const_m / sqrt(A%), in m per sqrt(%)."""
-    range_sigma_frac: float = 0.2
+    range_sigma_frac: float = number(0.2, "fraction of the range", 1e-3, 10, "Eq. 15")
     """Eq. 15: sigma_r = range_sigma_frac x range."""
 
     @property
@@ -59,35 +101,49 @@ class PerceptionParams:
         return self.p_min_yellow if self.color == "yellow" else self.p_min_green
 
 
+STATE_UNITS = ("m", "deg", "m/s", "deg/s")
+"""Units of the filter state x = (range, angle, range rate, angle rate), Eq. 2."""
+STATE_BOUND = (Bound(0, 100), Bound(-180, 180), Bound(-10, 10), Bound(-3600, 3600))
+"""Physical bounds of x: a leader within 100 m and 10 m/s, an angle of one turn, ten turns a second."""
+VARIANCE_BOUND = (Bound(0, 1e4), Bound(0, 1e6), Bound(0, 1e2), Bound(0, 1e6))
+"""Bounds of a variance of x (P_0, Q): at most (100 m, 1000 deg, 10 m/s, 1000 deg/s) squared."""
+
+
 @dataclass(frozen=True)
 class TrackerParams:
     """Kalman filter on (range, angle, range rate, angle rate), Eq. 2-3 and 16-20."""
 
-    enabled: bool = True
+    enabled: bool = flag(True, "Step 6")
     """Step 6: filter the measurements (True) or steer from the raw ones (False)."""
-    apply_control: bool = True
+    apply_control: bool = flag(True, "Eq. 7-8")
     """Eq. 7-8: add the control vector U of the last commanded duties in the prediction."""
-    x0: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    x0: tuple[float, float, float, float] = numbers4((1.0, 0.0, 0.0, 0.0), STATE_UNITS, STATE_BOUND, "Step 6")
     """Initial state (m, deg, m/s, deg/s): the leader stationary 1 m ahead."""
-    p0_diag: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    p0_diag: tuple[float, float, float, float] = numbers4(
+        (0.0, 0.0, 0.0, 0.0), tuple(f"({u})^2" for u in STATE_UNITS), VARIANCE_BOUND, "Step 6")
     """Diagonal of the initial covariance P_0 (zeros in the report)."""
-    q_diag: tuple[float, float, float, float] = (3e-4, 0.1, 1e-3, 0.05)
+    q_diag: tuple[float, float, float, float] = numbers4(
+        (3e-4, 0.1, 1e-3, 0.05), tuple(f"({u})^2" for u in STATE_UNITS), VARIANCE_BOUND, "Eq. 18")
     """Eq. 18: diagonal of the process noise Q (m, deg, m/s, deg/s)."""
-    angle_noise_deg: float = 0.5
+    angle_noise_deg: float = number(0.5, "deg", 1e-3, 180, "Eq. 20")
     """Eq. 20: the angle entry of R (the report puts 0.5 deg in R directly, as it does sigma_r)."""
+    max_coast_s: float = number(4.0, "s", 0, 60, "Step 6", low_open=True)
+    """Longest blind coast: with the filter on and no ball for longer, the law stops the motors and
+    the filter restarts from x_0, P_0 until the ball is seen again. The report's left turn coasted
+    2.2 s; the twin's left-turn runs that find the truck again coast up to 3.9 s."""
 
 
 @dataclass(frozen=True)
 class MotionParams:
     """The car's response to the duties, the control vector U of Eq. 5-8."""
 
-    speed_full_mps: float = 0.52
+    speed_full_mps: float = number(0.52, "m/s", 0, 10, "Eq. 5")
     """Eq. 5, s_R: forward speed at d_R = d_L = 1."""
-    speed_decay: float = 5.0
+    speed_decay: float = number(5.0, "1 / duty", 0, 100, "Eq. 5")
     """Eq. 5, s_d: forward speed falls as exp(-s_d |d_R - d_L|)."""
-    yaw_rate_full_dps: float = 132.0
+    yaw_rate_full_dps: float = number(132.0, "deg/s", -3600, 3600, "Eq. 6")
     """Eq. 6, s_theta: spin rate with one side at full duty and the other stopped."""
-    dead_band_duty: float = 0.6
+    dead_band_duty: float = number(0.6, "duty", 0, 1, "Eq. 8")
     """Eq. 8: no motion when max(d_R, d_L) is below this duty."""
 
 
@@ -95,21 +151,21 @@ class MotionParams:
 class SteeringParams:
     """State -> duties, Eq. 21."""
 
-    steer_gain: float = 12.0
-    """Eq. 21, alpha_s: command angle per degree of target angle."""
-    theta0_deg: float = 15.0
+    steer_gain: float = number(12.0, "deg per deg", 0, 1000, "Eq. 21")
+    """Eq. 21, alpha_s: command angle per degree of target angle (>= 0: turn towards the ball)."""
+    theta0_deg: float = number(15.0, "deg", -90, 90, "Eq. 21")
     """Eq. 21, theta_0: offset of the command angle that makes the car drive straight."""
-    throttle_gain_per_m: float = 3.0
+    throttle_gain_per_m: float = number(3.0, "duty per m", 0, 100, "Eq. 21")
     """Eq. 21 (the report's second alpha_r): throttle duty per metre of range error."""
-    desired_range_m: float = 0.45
+    desired_range_m: float = number(0.45, "m", 0, 100, "Eq. 21", low_open=True)
     """Eq. 21, r_d: the range to keep."""
-    angle_throttle_gain_per_deg: float = 0.02
+    angle_throttle_gain_per_deg: float = number(0.02, "duty per deg", 0, 1, "Eq. 21")
     """Eq. 21, alpha_theta: throttle added per degree of |angle|."""
-    inner_scale: float = 1.0
+    inner_scale: float = number(1.0, "fraction", 0, 1, "Eq. 21")
     """Eq. 21, s_s: scale of the inner wheels' duty."""
-    clip_steer_before_offset: bool = False
+    clip_steer_before_offset: bool = flag(False, "Eq. 21")
     """Flown variant: clip alpha_s x theta to +-90 deg before adding theta_0 (Eq. 21 clips after)."""
-    inner_cutoff_deg: Optional[float] = None
+    inner_cutoff_deg: Optional[float] = number(None, "deg", 0, 90, "Eq. 21")
     """Flown variant: the inner wheels stop when |command angle| exceeds this (80 deg); None = off."""
 
 
@@ -138,92 +194,51 @@ _SECTIONS = {
 
 # ---------------------------------------------------------------- validation
 
-def _finite(name: str, value: Any) -> float:
+def check_number(name: str, value: Any, bound: Bound) -> None:
+    """``ValueError`` naming ``name`` unless ``value`` is a real number (not a bool) within ``bound``.
+
+    Integers of any size compare exactly, so a 400-digit one is out of bounds, not an overflow.
+    """
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{name}: expected a number, got {value!r}")
-    if not math.isfinite(value):
+        raise ValueError(f"{name}: expected a number, got {brief(value)}")
+    if isinstance(value, float) and not math.isfinite(value):
         raise ValueError(f"{name}: must be finite, got {value!r}")
-    return float(value)
+    if value not in bound:
+        raise ValueError(f"{name}: must be in {bound}, got {brief(value)}")
 
 
-def _positive(name: str, value: Any) -> None:
-    if _finite(name, value) <= 0:
-        raise ValueError(f"{name}: must be > 0, got {value!r}")
+def check_field(name: str, value: Any, metadata: Mapping[str, Any]) -> None:
+    """``ValueError`` naming ``name`` unless ``value`` fits the field's ``metadata``.
+
+    The metadata of ``number``, ``numbers4``, ``flag`` and ``choice``: a ``bound`` (a tuple of
+    bounds for a vector), ``flag`` or ``choices``; an ``optional`` number may be None.
+    """
+    if "choices" in metadata:
+        if value not in metadata["choices"]:
+            raise ValueError(f"{name}: must be one of {list(metadata['choices'])}, got {brief(value)}")
+    elif metadata.get("flag"):
+        if not isinstance(value, bool):
+            raise ValueError(f"{name}: expected true or false, got {brief(value)}")
+    elif isinstance(metadata["bound"], tuple):
+        bounds = metadata["bound"]
+        if not isinstance(value, tuple) or len(value) != len(bounds):
+            raise ValueError(f"{name}: expected {len(bounds)} numbers, got {brief(value)}")
+        for i, (v, b) in enumerate(zip(value, bounds)):
+            check_number(f"{name}[{i}]", v, b)
+    elif value is not None or not metadata.get("optional"):
+        check_number(name, value, metadata["bound"])
 
 
-def _non_negative(name: str, value: Any) -> None:
-    if _finite(name, value) < 0:
-        raise ValueError(f"{name}: must be >= 0, got {value!r}")
-
-
-def _in_unit(name: str, value: Any, *, low_open: bool) -> None:
-    v = _finite(name, value)
-    if not ((0 < v if low_open else 0 <= v) and v <= 1):
-        bounds = "(0, 1]" if low_open else "[0, 1]"
-        raise ValueError(f"{name}: must be in {bounds}, got {value!r}")
-
-
-def _choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
-    if value not in choices:
-        raise ValueError(f"{name}: must be one of {list(choices)}, got {value!r}")
-
-
-def _flag(name: str, value: Any) -> None:
-    if not isinstance(value, bool):
-        raise ValueError(f"{name}: expected true or false, got {value!r}")
-
-
-def _vector4(name: str, value: Any, *, non_negative: bool) -> None:
-    if not isinstance(value, tuple) or len(value) != 4:
-        raise ValueError(f"{name}: expected 4 numbers, got {value!r}")
-    for i, v in enumerate(value):
-        (_non_negative if non_negative else _finite)(f"{name}[{i}]", v)
+def check_fields(instance: Any, section: str) -> None:
+    """Check every field of the dataclass ``instance`` against its metadata; errors name ``section.field``."""
+    for f in fields(instance):
+        check_field(f"{section}.{f.name}", getattr(instance, f.name), f.metadata)
 
 
 def validate(params: Params) -> None:
-    """Raise ``ValueError`` naming the first bad field of ``params``."""
-    p = params.perception
-    _choice("perception.color", p.color, COLORS)
-    _in_unit("perception.p_min_yellow", p.p_min_yellow, low_open=True)
-    _in_unit("perception.p_min_green", p.p_min_green, low_open=True)
-    _in_unit("perception.alpha_rel", p.alpha_rel, low_open=True)
-    _positive("perception.mask_radius_frac", p.mask_radius_frac)
-    _choice("perception.mask_metric", p.mask_metric, MASK_METRICS)
-    _choice("perception.position", p.position, POSITION_METHODS)
-    _non_negative("perception.min_area_pct", p.min_area_pct)
-    if p.min_area_pct >= 100:
-        raise ValueError(f"perception.min_area_pct: must be < 100, got {p.min_area_pct!r}")
-    _positive("perception.alpha_x_deg_per_pct", p.alpha_x_deg_per_pct)
-    _finite("perception.beta0_deg", p.beta0_deg)
-    _positive("perception.range_const_m", p.range_const_m)
-    _positive("perception.range_sigma_frac", p.range_sigma_frac)
-
-    t = params.tracker
-    _flag("tracker.enabled", t.enabled)
-    _flag("tracker.apply_control", t.apply_control)
-    _vector4("tracker.x0", t.x0, non_negative=False)
-    _vector4("tracker.p0_diag", t.p0_diag, non_negative=True)
-    _vector4("tracker.q_diag", t.q_diag, non_negative=True)
-    _positive("tracker.angle_noise_deg", t.angle_noise_deg)
-
-    m = params.motion
-    _non_negative("motion.speed_full_mps", m.speed_full_mps)
-    _non_negative("motion.speed_decay", m.speed_decay)
-    _finite("motion.yaw_rate_full_dps", m.yaw_rate_full_dps)
-    _in_unit("motion.dead_band_duty", m.dead_band_duty, low_open=False)
-
-    s = params.steering
-    _finite("steering.steer_gain", s.steer_gain)
-    _finite("steering.theta0_deg", s.theta0_deg)
-    _non_negative("steering.throttle_gain_per_m", s.throttle_gain_per_m)
-    _positive("steering.desired_range_m", s.desired_range_m)
-    _non_negative("steering.angle_throttle_gain_per_deg", s.angle_throttle_gain_per_deg)
-    _in_unit("steering.inner_scale", s.inner_scale, low_open=False)
-    _flag("steering.clip_steer_before_offset", s.clip_steer_before_offset)
-    if s.inner_cutoff_deg is not None:
-        _finite("steering.inner_cutoff_deg", s.inner_cutoff_deg)
-        if not 0 <= s.inner_cutoff_deg <= 90:
-            raise ValueError(f"steering.inner_cutoff_deg: must be in [0, 90], got {s.inner_cutoff_deg!r}")
+    """Raise ``ValueError`` naming the first bad field of ``params``: each field's bound, from its metadata."""
+    for section in _SECTIONS:
+        check_fields(getattr(params, section), section)
 
 
 # ---------------------------------------------------------------- presets
@@ -261,7 +276,7 @@ def preset(name: str) -> Params:
     try:
         return PRESETS[name]
     except KeyError:
-        raise ValueError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}") from None
+        raise ValueError(f"unknown preset {brief(name)}; choose one of {sorted(PRESETS)}") from None
 
 
 # ---------------------------------------------------------------- TOML
@@ -278,7 +293,7 @@ def params_from_dict(data: dict[str, Any], base: Params | None = None) -> Params
     base_name = data.pop("preset", None)
     if base_name is not None:
         if not isinstance(base_name, str):
-            raise ValueError(f"preset: expected a preset name, got {base_name!r}")
+            raise ValueError(f"preset: expected a preset name, got {brief(base_name)}")
         base = preset(base_name)
     base = base or PRESETS["paper"]
     sections: dict[str, Any] = {}
@@ -296,7 +311,7 @@ def replace_from_table(instance: Any, section: str, values: Any) -> Any:
     Unknown keys raise ``ValueError`` naming ``section.key``.
     """
     if not isinstance(values, dict):
-        raise ValueError(f"{section}: expected a table of values, got {values!r}")
+        raise ValueError(f"{section}: expected a table of values, got {brief(values)}")
     known = {f.name for f in fields(instance)}
     unknown = sorted(set(values) - known)
     if unknown:
@@ -344,5 +359,11 @@ def save_params(params: Params, path: str | Path) -> None:
 
 
 def load_params(path: str | Path, base: Params | None = None) -> Params:
-    """Read a TOML params file; raises ``ValueError`` naming the file and the bad entry."""
-    return load_toml(path, lambda data: params_from_dict(data, base), "params")
+    """Read a TOML params file; raises ``ValueError`` naming the file and the bad entry.
+
+    Its ``[car]`` table is validated too (``controller.car.config``), so that every command
+    that takes a params file refuses the same files as ``follower-car`` does.
+    """
+    from controller.car.config import load_config  # the car's package builds on this module
+
+    return load_config(path, base)[0]

@@ -65,6 +65,8 @@ class TelemetryRecord:
     """Eq. 21, d_t."""
     command_angle_deg: float
     """Eq. 21, phi_s."""
+    stop_reason: str
+    """Why the step commanded a stop: "" (the law steered), ``coast_limit``, ``no_ball``, ``not_finite``."""
 
 
 COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(TelemetryRecord))
@@ -72,6 +74,8 @@ COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(TelemetryRecord))
 
 _BOOL_COLUMNS = frozenset(f.name for f in fields(TelemetryRecord) if f.type == "bool")
 _INT_COLUMNS = frozenset(f.name for f in fields(TelemetryRecord) if f.type == "int")
+TEXT_COLUMNS = frozenset(f.name for f in fields(TelemetryRecord) if f.type == "str")
+"""Columns of short words, read as text."""
 
 
 def format_value(value: Any) -> str:
@@ -136,6 +140,8 @@ def _column_array(name: str, cells: list[str]) -> np.ndarray:
         return np.array([c.strip().lower() in ("1", "true") for c in cells], dtype=bool)
     if name in _INT_COLUMNS:
         return np.array([int(float(c)) for c in cells], dtype=np.int64)
+    if name in TEXT_COLUMNS:
+        return np.array(cells, dtype=object)
     try:
         return np.array([float(c) for c in cells], dtype=np.float64)
     except ValueError:

@@ -1,28 +1,85 @@
 """Reading a TOML file into validated objects, with errors that name the file."""
 from __future__ import annotations
 
+import os
+import stat
 import tomllib
 from pathlib import Path
 from typing import Any, Callable, TypeVar
 
 T = TypeVar("T")
 
+MAX_TOML_BYTES = 1 << 20
+"""A params or measurements file is a few kB; anything above 1 MiB is refused unread."""
+BRIEF_CHARS = 80
+"""A value quoted in an error message is cut to this many characters."""
+
+
+def brief(value: Any) -> str:
+    """``repr(value)`` cut to ``BRIEF_CHARS`` characters, so that a huge value gives a short error.
+
+    >>> brief("x" * 1000)
+    "'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx... (1002 chars)"
+    >>> brief(2 ** 5000)
+    'an integer of 5001 bits'
+    """
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10 ** BRIEF_CHARS:
+        return f"an integer of {value.bit_length()} bits"
+    text = repr(value)
+    return text if len(text) <= BRIEF_CHARS else f"{text[:BRIEF_CHARS]}... ({len(text)} chars)"
+
+
+def read_text_file(path: Path, what: str, limit_bytes: int = MAX_TOML_BYTES) -> str:
+    """The UTF-8 text (a leading byte-order mark dropped) of the regular file ``path``.
+
+    Any problem is a ``ValueError`` starting with the path: a missing file, a folder, a FIFO,
+    a device or other non-regular file (opened without blocking and refused before a byte
+    is read), a file above ``limit_bytes``, text that is not UTF-8.
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such {what} file") from None
+    except OSError as err:
+        raise ValueError(f"{path}: cannot read: {err.strerror or err}") from None
+    with os.fdopen(fd, "rb") as f:
+        mode = os.fstat(fd).st_mode
+        if stat.S_ISDIR(mode):
+            raise ValueError(f"{path}: is a directory, expected a TOML file")
+        if not stat.S_ISREG(mode):
+            raise ValueError(f"{path}: not a regular file, expected a TOML file")
+        data = f.read(limit_bytes + 1)
+    if len(data) > limit_bytes:
+        raise ValueError(f"{path}: larger than {limit_bytes} bytes, too large for a {what} file")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise ValueError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start}), expected a TOML file") from None
+
 
 def load_toml(path: str | Path, build: Callable[[dict[str, Any]], T], what: str) -> T:
     """``build(tables)`` of the TOML file at ``path``; any problem is a ``ValueError`` starting with the path.
 
     ``what`` names the kind of file in the message for a missing one ("params", "measurements").
+    A UTF-8 byte-order mark is accepted; nesting too deep for the parser, an integer of more
+    than 4300 digits or a number beyond a float's range give one line, never a traceback.
     """
     path = Path(path)
+    text = read_text_file(path, what)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such {what} file") from None
-    except IsADirectoryError:
-        raise ValueError(f"{path}: is a directory, expected a TOML file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
-        raise ValueError(f"{path}: not valid TOML: {err}") from None
+        data = tomllib.loads(text)
+    except RecursionError:
+        raise ValueError(f"{path}: not valid TOML: nested too deeply") from None
+    except ValueError as err:  # tomllib.TOMLDecodeError, or an integer too long to convert
+        raise ValueError(f"{path}: not valid TOML: {_cut(str(err))}") from None
     try:
         return build(data)
-    except (ValueError, TypeError) as err:
-        raise ValueError(f"{path}: {err}") from None
+    except (ValueError, TypeError, OverflowError) as err:
+        raise ValueError(f"{path}: {_cut(str(err))}") from None
+    except RecursionError:
+        raise ValueError(f"{path}: nested too deeply") from None
+
+
+def _cut(message: str, limit: int = 4 * BRIEF_CHARS) -> str:
+    """``message`` cut to ``limit`` characters: the last guard against a huge value in an error."""
+    return message if len(message) <= limit else message[:limit] + "..."

@@ -16,6 +16,22 @@ H_MATRIX = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
 """Eq. 19: the state's range and angle are measured."""
 
 
+def wrap_deg(angle_deg: float) -> float:
+    """``angle_deg`` wrapped to (-180, 180]: the same direction, one turn at most.
+
+    >>> wrap_deg(190.0), wrap_deg(-180.0), wrap_deg(37803.0)
+    (-170.0, 180.0, 3.0)
+    """
+    if not math.isfinite(angle_deg):
+        return angle_deg
+    wrapped = math.fmod(angle_deg, 360.0)
+    if wrapped > 180.0:
+        wrapped -= 360.0
+    elif wrapped <= -180.0:
+        wrapped += 360.0
+    return wrapped
+
+
 def transition(dt_s: float) -> np.ndarray:
     """Eq. 3: the constant-rate 'coasting' matrix A for a step of ``dt_s`` seconds."""
     a = np.eye(4)
@@ -68,17 +84,23 @@ class Tracker:
         else:
             u = np.zeros(4)
         self.kf.predict(u=u, F=transition(dt_s))
-        self._symmetrise()
+        self._tidy()
 
     def update(self, range_m: float, angle_deg: float, range_sigma_m: float) -> None:
-        """Eq. 17 with R of Eq. 20 = diag(sigma_r, angle noise), the measurement z = (r, theta)."""
-        r = np.diag([range_sigma_m, self.params.angle_noise_deg])
-        self.kf.update(np.array([range_m, angle_deg]), R=r)
-        self._symmetrise()
+        """Eq. 17 with R of Eq. 20 = diag(sigma_r, angle noise), the measurement z = (r, theta).
 
-    def _symmetrise(self) -> None:
+        The angle innovation is taken the short way round (within +-180 deg of the estimate).
+        """
+        r = np.diag([range_sigma_m, self.params.angle_noise_deg])
+        near_angle_deg = self.angle_deg + wrap_deg(angle_deg - self.angle_deg)
+        self.kf.update(np.array([range_m, near_angle_deg]), R=r)
+        self._tidy()
+
+    def _tidy(self) -> None:
+        """P made exactly symmetric; the angle estimate wrapped to (-180, 180]."""
         p = self.kf.P
         self.kf.P = 0.5 * (p + p.T)
+        self.kf.x[1] = wrap_deg(float(self.kf.x[1]))
 
     @property
     def state(self) -> np.ndarray:

@@ -1,6 +1,7 @@
 """controller/params.py: presets, TOML round trips, validation messages."""
 import dataclasses
 import math
+import re
 
 import pytest
 
@@ -108,3 +109,43 @@ def test_dumped_toml_lists_every_field_once():
 def test_car_and_twin_tables_are_left_to_their_owners():
     p = params_from_dict({"car": {"left_pwm_pin": 5}, "twin": {"anything": 1}, "steering": {"theta0_deg": 12.0}})
     assert p.steering.theta0_deg == 12.0 and p.perception == preset("paper").perception
+
+
+@pytest.mark.parametrize("section,key,value,bound", [
+    ("tracker", "q_diag", [1e308, 0.1, 1e-3, 0.05], "tracker.q_diag[0]: must be in [0, 10000]"),
+    ("tracker", "p0_diag", [0.0, 0.0, 0.0, 1e308], "tracker.p0_diag[3]: must be in [0, 1e+06]"),
+    ("tracker", "x0", [1e308, 0.0, 0.0, 0.0], "tracker.x0[0]: must be in [0, 100]"),
+    ("tracker", "max_coast_s", 0.0, "tracker.max_coast_s: must be in (0, 60]"),
+    ("tracker", "max_coast_s", 3600.0, "tracker.max_coast_s: must be in (0, 60]"),
+    ("perception", "mask_radius_frac", 1e300, "perception.mask_radius_frac: must be in (0, 2]"),
+    ("steering", "steer_gain", -7.0, "steering.steer_gain: must be in [0, 1000]"),
+    ("steering", "theta0_deg", 400.0, "steering.theta0_deg: must be in [-90, 90]"),
+    ("motion", "yaw_rate_full_dps", 1e300, "motion.yaw_rate_full_dps: must be in [-3600, 3600]"),
+    ("perception", "beta0_deg", 10 ** 400, "perception.beta0_deg: must be in [-180, 180], got an integer"),
+])
+def test_absurd_but_finite_values_are_out_of_their_physical_bounds(section, key, value, bound):
+    with pytest.raises(ValueError, match=re.escape(bound)):
+        params_from_dict({section: {key: value}})
+
+
+def test_every_field_has_a_unit_and_a_bound_or_a_set_of_values():
+    for cls in (PerceptionParams, TrackerParams, MotionParams, SteeringParams):
+        for f in dataclasses.fields(cls):
+            meta = f.metadata
+            assert meta["eq"].startswith(("Eq.", "Step")), f.name
+            assert "choices" in meta or meta.get("flag") or ("bound" in meta and "unit" in meta), f.name
+
+
+def test_an_optional_field_may_be_none_a_plain_one_may_not():
+    assert params_from_dict({}).steering.inner_cutoff_deg is None
+    with pytest.raises(ValueError, match="steering.desired_range_m: expected a number, got None"):
+        Params(steering=SteeringParams(desired_range_m=None))  # type: ignore[arg-type]
+
+
+def test_max_coast_s_loads_and_round_trips(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text("[tracker]\nmax_coast_s = 2.5\n")
+    p = load_params(path)
+    assert p.tracker.max_coast_s == 2.5 and preset("paper").tracker.max_coast_s == 4.0
+    save_params(p, path)
+    assert load_params(path) == p

@@ -51,3 +51,27 @@ def test_duties_always_in_unit_interval(r, a, gain, theta0, cutoff, clip_first, 
     d = steer(r, a, p)
     assert 0.0 <= d.duty_left <= 1.0 and 0.0 <= d.duty_right <= 1.0
     assert max(d.duty_left, d.duty_right) == pytest.approx(d.throttle_duty)
+
+
+def _unchecked(**changes):
+    """Steering constants that skipped validation (a stand-in with the same attributes)."""
+    import dataclasses
+    import types
+    return types.SimpleNamespace(**{**dataclasses.asdict(PAPER), **changes})
+
+
+@pytest.mark.parametrize("changes,range_m,angle_deg", [
+    ({"angle_throttle_gain_per_deg": math.inf}, 1.0, 0.0),   # inf x 0 = NaN throttle
+    ({"throttle_gain_per_m": math.nan}, 1.0, 5.0),
+    ({"steer_gain": math.inf}, 1.0, 0.0),                    # inf x 0 = NaN command angle
+    ({"inner_scale": math.nan}, 1.0, 5.0),
+])
+def test_nan_anywhere_in_the_law_gives_a_stop_never_full_throttle(changes, range_m, angle_deg):
+    d = steer(range_m, angle_deg, _unchecked(**changes))
+    assert (d.duty_left, d.duty_right, d.throttle_duty) == (0.0, 0.0, 0.0)
+    assert d.stop_reason == "not_finite"
+
+
+def test_a_finite_law_has_no_stop_reason():
+    assert steer(0.8, 3.0, PAPER).stop_reason == ""
+    assert steer(float("nan"), 0.0, PAPER).stop_reason == "not_finite"

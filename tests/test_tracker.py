@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from controller.params import MotionParams, TrackerParams
-from controller.tracker import Tracker, control_vector, transition
+from controller.tracker import Tracker, control_vector, transition, wrap_deg
 
 MOTION = MotionParams()
 
@@ -81,3 +81,22 @@ def test_coasting_grows_the_covariance_and_moves_at_the_rates():
         t.predict(0.1, 0.0, 0.0)
     assert t.range_m == pytest.approx(0.9) and t.angle_deg == pytest.approx(5.0)
     assert t.sigma_range_m > math.sqrt(10 * 3e-4)
+
+
+def test_the_angle_estimate_is_wrapped_to_one_turn():
+    # 100 deg/s for 10 s: 1000 deg = 2 turns + 280 deg, i.e. -80 deg.
+    t = Tracker(TrackerParams(x0=(1.0, 0.0, 0.0, 100.0)), MOTION)
+    for _ in range(100):
+        t.predict(0.1, 0.0, 0.0)
+        assert -180.0 < t.angle_deg <= 180.0
+    assert t.angle_deg == pytest.approx(-80.0)
+    assert wrap_deg(180.0) == 180.0 and wrap_deg(-180.0) == 180.0 and wrap_deg(-190.0) == 170.0
+
+
+def test_the_angle_innovation_goes_the_short_way_round():
+    # Estimate 179 deg, measurement -179 deg: 2 deg apart across +-180, not 358 deg the long way.
+    t = Tracker(TrackerParams(x0=(1.0, 179.0, 0.0, 0.0)), MOTION)
+    t.predict(0.0, 0.0, 0.0)
+    t.update(1.0, -179.0, 0.2)
+    gain = 0.1 / (0.1 + 0.5)  # P = Q = 0.1 deg^2, R = 0.5 deg
+    assert t.angle_deg == pytest.approx(wrap_deg(179.0 + 2.0 * gain))

@@ -13,13 +13,12 @@ watchdog_s = 0.4
 from __future__ import annotations
 
 import inspect
-import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Callable, Optional
 
-from controller.params import Params, params_from_dict, replace_from_table
-from controller.tomlfile import load_toml
+from controller.params import Bound, Params, check_number, params_from_dict, replace_from_table
+from controller.tomlfile import brief, load_toml
 
 BCM_PINS = range(0, 28)
 """GPIO numbers (BCM) on the Pi's 40-pin header."""
@@ -93,19 +92,15 @@ def _field(name: str) -> str:
     return f"car.{name}"
 
 
-def _number(name: str, value: Any, *, low: float, low_open: bool, high: float = math.inf) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{_field(name)}: expected a finite number, got {value!r}")
-    if value < low or (low_open and value == low) or value > high:
-        bracket = "(" if low_open else "["
-        raise ValueError(f"{_field(name)}: must be in {bracket}{low}, {high}], got {value!r}")
+def _number(name: str, value: Any, *, low: float, low_open: bool, high: float) -> None:
+    check_number(_field(name), value, Bound(low, high, low_open=low_open))
 
 
 def _integer(name: str, value: Any, allowed: range) -> None:
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError(f"{_field(name)}: expected an integer, got {value!r}")
+        raise ValueError(f"{_field(name)}: expected an integer, got {brief(value)}")
     if value not in allowed:
-        raise ValueError(f"{_field(name)}: must be in [{allowed.start}, {allowed.stop - 1}], got {value!r}")
+        raise ValueError(f"{_field(name)}: must be in [{allowed.start}, {allowed.stop - 1}], got {brief(value)}")
 
 
 def validate_car(car: CarParams) -> None:
@@ -119,19 +114,19 @@ def validate_car(car: CarParams) -> None:
         seen[pin] = name
     _number("pwm_frequency_hz", car.pwm_frequency_hz, low=0.0, low_open=True, high=10_000.0)
     if not isinstance(car.buttons_pull_up, bool):
-        raise ValueError(f"{_field('buttons_pull_up')}: expected true or false, got {car.buttons_pull_up!r}")
+        raise ValueError(f"{_field('buttons_pull_up')}: expected true or false, got {brief(car.buttons_pull_up)}")
     _number("button_bounce_s", car.button_bounce_s, low=0.0, low_open=False, high=1.0)
-    _number("long_press_s", car.long_press_s, low=0.0, low_open=True)
+    _number("long_press_s", car.long_press_s, low=0.0, low_open=True, high=60.0)
     command = car.shutdown_command
     if (not isinstance(command, tuple) or not command
             or not all(isinstance(word, str) and word for word in command)):
         raise ValueError(f"{_field('shutdown_command')}: expected a non-empty list of non-empty strings, "
-                         f"got {command!r}")
+                         f"got {brief(command)}")
     _number("turn_led_min_duty_diff", car.turn_led_min_duty_diff, low=0.0, low_open=False, high=1.0)
     _integer("camera_width_px", car.camera_width_px, range(1, 4097))
     _integer("camera_height_px", car.camera_height_px, range(1, 4097))
     _number("camera_rate_hz", car.camera_rate_hz, low=0.0, low_open=True, high=1000.0)
-    _number("watchdog_s", car.watchdog_s, low=0.0, low_open=True)
+    _number("watchdog_s", car.watchdog_s, low=0.0, low_open=True, high=10.0)
 
 
 def options_for(device: Callable[..., Any], car: CarParams) -> dict[str, Any]:
