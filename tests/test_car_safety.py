@@ -3,6 +3,7 @@
 Each case checks that both PWM outputs went to 0 (and stayed there) within one loop
 period of the event, that the error LED is lit and that the log says why.
 """
+import dataclasses
 import logging
 import math
 import os
@@ -10,6 +11,7 @@ import signal
 import threading
 import time
 
+import numpy as np
 import pytest
 
 from controller.car.safety import SafetyGuard, Watchdog
@@ -217,3 +219,69 @@ def test_the_watchdog_fires_once_per_arming_and_only_when_starved():
         assert len(fired) == 1  # disarmed: silent
     finally:
         watchdog.close()
+
+
+class BlindfoldedCamera(ScriptedCamera):
+    """The recorded run with frames ``blind`` (a range) replaced by a plain grey: no ball to see."""
+
+    def __init__(self, run_dir, blind, **options):
+        super().__init__(run_dir, **options)
+        self.blind = blind
+
+    def read(self):
+        frame = super().read()
+        if self.next - 1 in self.blind:
+            return frame._replace(rgb=np.full_like(frame.rgb, 50))
+        return frame
+
+
+def test_a_coast_stop_stops_the_motors_lights_both_turn_signals_and_is_no_fault(board, logs, run_dir):
+    # Frames 5-24 blind (logged t_s 0.60-2.42 s); the last sighting at 0.47 s and max_coast_s 0.5 s:
+    # frame 9 (1.00 s) is the first to stop, and the ball is back at frame 25.
+    params = preset("flown2019")
+    params = dataclasses.replace(params, tracker=dataclasses.replace(params.tracker, max_coast_s=0.5))
+    seen = {}
+
+    def look(i):  # frame i is asked for: the board shows the command of frame i - 1
+        seen[i - 1] = (board.pwm(), board.led("left_turn"), board.led("right_turn"), board.led("active"),
+                       board.led("error"))
+
+    camera = BlindfoldedCamera(run_dir, range(5, 25), n_frames=32, period_s=0.01, on_read=look)
+    assert make_car(board, camera, make_follower=lambda: Follower(params)).run() == 0
+    stopped = [i for i, (pwm, *_) in seen.items() if pwm == (0.0, 0.0) and i >= 0]
+    assert stopped == list(range(9, 25))
+    for i in stopped:
+        assert seen[i][1:] == (True, True, True, False)  # both turn signals, still active, no error
+    assert max(seen[25][0]) > 0.0 and not (seen[25][1] and seen[25][2])
+    messages = [r.getMessage() for r in logs.records]
+    assert "ball out of sight too long: motors stopped until it is seen again" in messages
+    assert "ball seen again: driving" in messages and not any(m.startswith("safe stop") for m in messages)
+
+
+class NumbOnFrame10(Follower):
+    """The real controller with a bug injected at frame 10: a step that says its state is not finite."""
+
+    def __init__(self):
+        super().__init__(preset("flown2019"))
+        self.bad_at = None
+
+    def step(self, frame, t_s):
+        cmd = super().step(frame, t_s)
+        if cmd.record.frame != 10:
+            return cmd
+        self.bad_at = time.monotonic()
+        return cmd._replace(duty_left=0.0, duty_right=0.0,
+                            record=dataclasses.replace(cmd.record, stop_reason="not_finite"))
+
+
+def test_a_controller_state_that_is_not_finite_is_a_safe_stop(board, logs, run_dir):
+    followers = []
+
+    def make_follower():
+        followers.append(NumbOnFrame10())
+        return followers[-1]
+
+    assert make_car(board, ScriptedCamera(run_dir), make_follower=make_follower).run() == 1
+    t_bad = followers[0].bad_at
+    assert board.stopped_at(t_bad) - t_bad < SCHEDULER_SLACK_S
+    assert_faulted(board, logs, "the controller's estimate is not finite (NaN or inf)")

@@ -3,8 +3,10 @@
 A *drive* runs from a start of the controller to its stop. Each drive gets a fresh
 ``Follower`` and, with a log folder, its own run folder. A drive ends when the recorded
 run ends, on a press of start/stop, on a long press of shutdown, on SIGINT / SIGTERM, or
-on a safe stop: any exception in the loop, a duty outside [0, 1] or NaN, or no frame for
-``watchdog_s``. A safe stop turns both PWM outputs to 0 at once (the watchdog from its
+on a safe stop: any exception in the loop, a duty outside [0, 1] or NaN, a controller
+state that is not finite, or no frame for ``watchdog_s``. A coast stop (the ball out of
+sight for longer than ``tracker.max_coast_s``) is no fault: the motors stop, both turn
+signals light, and the drive goes on when the ball is seen again. A safe stop turns both PWM outputs to 0 at once (the watchdog from its
 own thread, the rest in the loop's ``except``), lights the error LED and logs why.
 """
 from __future__ import annotations
@@ -104,7 +106,7 @@ class Car:
                 frame = self.source.read()
                 self._watchdog.feed()
                 cmd = follower.step(frame.rgb, frame.t_s)
-                self.guard.command(cmd.duty_left, cmd.duty_right)
+                self.guard.command(cmd.duty_left, cmd.duty_right, cmd.record.stop_reason)
                 if recorder is not None:
                     recorder.write(frame.rgb, cmd.record)
                 frames += 1

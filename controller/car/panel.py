@@ -10,7 +10,8 @@ from controller.car.deps import require
 class Panel:
     """Five LEDs and two buttons.
 
-    LEDs: ``left_turn`` / ``right_turn``, the side the car is commanded to turn to;
+    LEDs: ``left_turn`` / ``right_turn``, the side the car is commanded to turn to, both
+    lit while the car has stopped to wait for a ball out of sight too long (``show_search``);
     ``error``, a safe stop (lit until the next start); ``ready``, the software is up;
     ``active``, the controller drives the motors. Buttons: a press of start/stop calls
     ``when_start_stop``; holding shutdown for ``long_press_s`` calls ``when_shutdown``.
@@ -72,6 +73,11 @@ class Panel:
         diff = duty_right - duty_left
         self.left_turn.value = diff > self.turn_led_min_duty_diff
         self.right_turn.value = -diff > self.turn_led_min_duty_diff
+
+    def show_search(self) -> None:
+        """Both turn signals lit: stopped after coasting blind too long, waiting for the ball."""
+        self.left_turn.on()
+        self.right_turn.on()
 
     def clear_turn(self) -> None:
         """Both turn signals off."""

@@ -15,6 +15,7 @@ from typing import Callable, Iterator, Optional
 
 from controller.car.drive import DutyOutOfRange, L293DDrive
 from controller.car.panel import Panel
+from controller.steering import STOP_COAST_LIMIT, STOP_NOT_FINITE
 
 log = logging.getLogger("controller.car")
 
@@ -31,7 +32,7 @@ class SafetyGuard:
     """The only writer of the motors, the turn signals and the active and error LEDs.
 
     ``arm`` lets commands through and lights *active*; ``command`` sends duties and the
-    turn signals; ``trip(reason)`` is a safe stop (motors off, latched, *error* lit,
+    turn signals (both lit while a coast stop waits for the ball); ``trip(reason)`` is a safe stop (motors off, latched, *error* lit,
     the reason logged); ``halt`` stops without a fault. Thread-safe: the watchdog and
     the buttons call it from their threads.
     """
@@ -42,6 +43,7 @@ class SafetyGuard:
         self._lock = threading.Lock()
         self._armed = False
         self._fault: Optional[str] = None
+        self._searching = False
 
     @property
     def fault(self) -> Optional[str]:
@@ -53,23 +55,40 @@ class SafetyGuard:
         with self._lock:
             self._fault = None
             self._armed = True
+            self._searching = False
             self.panel.error.off()
             self.panel.active.on()
 
-    def command(self, duty_left: float, duty_right: float) -> None:
+    def command(self, duty_left: float, duty_right: float, stop_reason: str = "") -> None:
         """Send the duties and the turn signals; raises ``SafeStopped`` when not armed.
 
-        A duty outside [0, 1] or NaN trips the guard and raises ``DutyOutOfRange``.
+        A duty outside [0, 1] or NaN trips the guard and raises ``DutyOutOfRange``. The step's
+        ``stop_reason`` (``controller.steering.STOP_*``): ``not_finite`` (the controller's state
+        is NaN or infinite) trips the guard and raises ``SafeStopped``; ``coast_limit`` (the
+        ball out of sight too long) sends the stop and lights both turn signals until the
+        ball is seen again, logging the start and the end of the wait.
         """
         with self._lock:
             if not self._armed:
                 raise SafeStopped(self._fault or "the controller is stopped")
+            if stop_reason == STOP_NOT_FINITE:
+                reason = "the controller's estimate is not finite (NaN or inf)"
+                self._stop(reason, fault=True)
+                raise SafeStopped(reason)
             try:
                 self.drive.set_duties(duty_left, duty_right)
             except DutyOutOfRange as err:
                 self._stop(f"bad duty: {err}", fault=True)
                 raise
-            self.panel.show_turn(duty_left, duty_right)
+            searching = stop_reason == STOP_COAST_LIMIT
+            if searching != self._searching:
+                self._searching = searching
+                log.warning("ball out of sight too long: motors stopped until it is seen again" if searching
+                            else "ball seen again: driving")
+            if searching:
+                self.panel.show_search()
+            else:
+                self.panel.show_turn(duty_left, duty_right)
 
     def trip(self, reason: str, *, exc_info: Optional[BaseException] = None) -> None:
         """Safe stop: motors off and latched, *error* lit, ``reason`` logged."""
