@@ -162,7 +162,8 @@ def test_a_frame_gap_longer_than_max_coast_s_restarts_the_filter():
         fresh.kf_range_m, fresh.kf_angle_deg, fresh.kf_sigma_range_m, fresh.duty_left)
 
 
-@pytest.mark.parametrize("t_s", [None, 1 + 2j, "1.0", 10 ** 400, True, 1e13, -2e12, float("-inf")])
+@pytest.mark.parametrize("t_s", [None, 1 + 2j, "1.0", pytest.param(10 ** 400, id="10**400"), True, 1e13, -2e12,
+                                 float("-inf")])
 def test_a_time_that_is_not_a_real_number_of_seconds_in_range_is_a_value_error(t_s):
     with pytest.raises(ValueError, match="frame time"):
         Follower().step(BLANK, t_s)
@@ -215,7 +216,7 @@ DETECTIONS = st.lists(st.tuples(st.booleans(), st.floats(1e-3, 1e4), st.floats(-
 
 
 @settings(max_examples=300, deadline=None)
-@given(params=_bounded_params(), steps=DETECTIONS)
+@given(params=st.deferred(_bounded_params), steps=DETECTIONS)
 def test_no_params_within_their_bounds_and_no_time_within_range_make_the_filter_nan(params, steps):
     from controller.perception import Detection
     f = Follower(params)

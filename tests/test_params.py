@@ -121,7 +121,8 @@ def test_car_and_twin_tables_are_left_to_their_owners():
     ("steering", "steer_gain", -7.0, "steering.steer_gain: must be in [0, 1000]"),
     ("steering", "theta0_deg", 400.0, "steering.theta0_deg: must be in [-90, 90]"),
     ("motion", "yaw_rate_full_dps", 1e300, "motion.yaw_rate_full_dps: must be in [-3600, 3600]"),
-    ("perception", "beta0_deg", 10 ** 400, "perception.beta0_deg: must be in [-180, 180], got an integer"),
+    pytest.param("perception", "beta0_deg", 10 ** 400, "perception.beta0_deg: must be in [-180, 180], got an integer",
+                 id="beta0-10**400"),
 ])
 def test_absurd_but_finite_values_are_out_of_their_physical_bounds(section, key, value, bound):
     with pytest.raises(ValueError, match=re.escape(bound)):
