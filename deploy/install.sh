@@ -44,7 +44,7 @@ echo "== virtualenv $VENV"
 install -d "$PREFIX"
 [[ -x "$VENV/bin/python" ]] || python3 -m venv --system-site-packages "$VENV"
 # filterpy's metadata asks for matplotlib, which the controller never imports.
-"$VENV/bin/pip" install --no-deps "filterpy>=1.4.5"
+"$VENV/bin/pip" install --no-deps "filterpy==1.4.5"
 # numpy comes from apt, filterpy from the line above; the twin's extras are not installed.
 "$VENV/bin/pip" install --no-deps "$REPO"
 "$VENV/bin/python" - <<'PY'

@@ -56,6 +56,8 @@ def test_a_file_without_car_table_gives_the_defaults_on_the_given_base(tmp_path)
     ("camera_rate_hz = inf", "car.camera_rate_hz"),
     ("shutdown_command = []", "car.shutdown_command"),
     ("shutdown_command = 'poweroff'", "car.shutdown_command"),
+    ("shutdown_timeout_s = 0", "car.shutdown_timeout_s"),
+    ("shutdown_timeout_s = inf", "car.shutdown_timeout_s"),
     ("turn_led_min_duty_diff = 2", "car.turn_led_min_duty_diff"),
     ("buttons_pull_up = 1", "car.buttons_pull_up"),
     ("wheel_pin = 3", "car.wheel_pin"),

@@ -4,6 +4,7 @@ import re
 import shlex
 import shutil
 import subprocess
+import sys
 
 import pytest
 
@@ -74,6 +75,9 @@ def test_the_install_script_takes_the_heavy_packages_from_apt_and_never_mujoco()
         assert package in apt
     pip_lines = [line for line in script.splitlines() if "pip\" install" in line]
     assert pip_lines and all("--no-deps" in line for line in pip_lines)
+    packages = [re.search(r'"([^"$]+)"\s*$', line) for line in pip_lines]
+    pinned = [m.group(1) for m in packages if m]  # the repository itself is "$REPO"
+    assert pinned and all(re.fullmatch(r"[\w.-]+==[\w.]+", name) for name in pinned), pinned
     assert "--system-site-packages" in script
     assert "follower-car.rules" in script and "params.toml" in script
 
@@ -85,3 +89,49 @@ def test_the_polkit_rule_allows_only_poweroff_for_the_service_user():
         "org.freedesktop.login1.power-off", "org.freedesktop.login1.power-off-multiple-sessions",
         "org.freedesktop.login1.power-off-ignore-inhibit"}
     assert tuple(CarParams().shutdown_command) == ("systemctl", "poweroff")
+
+
+def _exposure(unit_path) -> float:
+    out = subprocess.run(["systemd-analyze", "security", "--offline=yes", str(unit_path)],
+                         capture_output=True, text=True)
+    match = re.search(r"Overall exposure level for \S+: ([\d.]+)", out.stdout + out.stderr)
+    assert match, out.stdout + out.stderr
+    return float(match.group(1))
+
+
+@pytest.mark.skipif(shutil.which("systemd-analyze") is None, reason="systemd-analyze is not installed")
+def test_the_sandbox_scores_at_most_3_5(tmp_path):
+    unit_path = tmp_path / "follower-car.service"
+    shutil.copy(DEPLOY / "follower-car.service", unit_path)
+    assert _exposure(unit_path) <= 3.5
+
+
+def test_the_sandbox_keeps_the_devices_the_camera_and_motors_need(unit):
+    service = unit["Service"]
+    assert service["DevicePolicy"] == "closed"
+    lines = (DEPLOY / "follower-car.service").read_text().splitlines()
+    allowed = dict(line.split("=", 1)[1].split() for line in lines if line.startswith("DeviceAllow="))
+    assert allowed == {"char-gpiochip": "rw", "char-video4linux": "rw", "char-media": "rw", "char-dma_heap": "rw"}
+    assert service["UMask"] == "0027"
+    assert service["CapabilityBoundingSet"] == ""
+
+
+MDWE_CHECK = """
+import ctypes, sys
+libc = ctypes.CDLL(None, use_errno=True)
+if libc.prctl(65, 1, 0, 0, 0) != 0:  # PR_SET_MDWE, what MemoryDenyWriteExecute= sets
+    sys.exit(77)
+import numpy as np, cv2
+from controller.follower import Follower
+frame = np.zeros((60, 80, 3), np.uint8); frame[28:32, 38:42] = (255, 255, 0)
+cmd = Follower().step(cv2.GaussianBlur(frame, (3, 3), 0), 0.0)
+print(cmd.record.visible, float(np.linalg.inv(np.eye(4) * 2)[0, 0]))
+"""
+
+
+def test_numpy_opencv_and_the_controller_run_under_memory_deny_write_execute():
+    out = subprocess.run([sys.executable, "-c", MDWE_CHECK], cwd=REPO, capture_output=True, text=True)
+    if out.returncode == 77:
+        pytest.skip("this kernel has no PR_SET_MDWE")
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["True", "0.5"]

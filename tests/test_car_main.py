@@ -82,10 +82,22 @@ def test_bad_command_lines_exit_2_saying_why(real_runs, tmp_path, logs, argv, me
 def test_the_shutdown_command_is_printed_in_a_dry_run_and_run_otherwise(tmp_path, capsys):
     marker = tmp_path / "ran"
     command = ("sh", "-c", f"echo down > {marker}")
-    shutdown_action(command, dry_run=True)()
+    shutdown_action(command, dry_run=True, timeout_s=5.0)()
     assert "dry run: would run sh -c" in capsys.readouterr().out and not marker.exists()
-    shutdown_action(command, dry_run=False)()
+    shutdown_action(command, dry_run=False, timeout_s=5.0)()
     assert marker.read_text() == "down\n"
+
+
+def test_a_shutdown_command_that_hangs_is_killed_after_its_timeout(logs):
+    start = time.monotonic()
+    shutdown_action(("sleep", "30"), dry_run=False, timeout_s=0.3)()
+    assert time.monotonic() - start < 10  # killed, not waited for
+    assert "did not end within 0.3 s" in logs.text
+
+
+def test_a_shutdown_command_that_cannot_start_is_logged(logs):
+    shutdown_action(("/nonexistent/poweroff",), dry_run=False, timeout_s=1.0)()
+    assert "cannot run /nonexistent/poweroff" in logs.text
 
 
 def start_dry_run(source, out):

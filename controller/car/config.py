@@ -71,6 +71,8 @@ class CarParams:
     """How long the shutdown button must be held."""
     shutdown_command: tuple[str, ...] = ("systemctl", "poweroff")
     """Run (no shell) on a long press of shutdown; a dry run only prints it."""
+    shutdown_timeout_s: float = 30.0
+    """The shutdown command is killed, and the failure logged, when it has not ended after this long."""
     turn_led_min_duty_diff: float = 0.05
     """A turn signal lights when the two duties differ by more than this."""
     camera_width_px: int = 80
@@ -127,6 +129,7 @@ def validate_car(car: CarParams) -> None:
             or not all(isinstance(word, str) and word for word in command)):
         raise ValueError(f"{_field('shutdown_command')}: expected a non-empty list of non-empty strings, "
                          f"got {command!r}")
+    _number("shutdown_timeout_s", car.shutdown_timeout_s, low=0.0, low_open=True, high=600.0)
     _number("turn_led_min_duty_diff", car.turn_led_min_duty_diff, low=0.0, low_open=False, high=1.0)
     _integer("camera_width_px", car.camera_width_px, range(1, 4097))
     _integer("camera_height_px", car.camera_height_px, range(1, 4097))

@@ -58,14 +58,21 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def shutdown_action(command: Sequence[str], *, dry_run: bool) -> Callable[[], None]:
-    """What a long press of shutdown does: run ``command``, or in a dry run print it."""
+def shutdown_action(command: Sequence[str], *, dry_run: bool, timeout_s: float) -> Callable[[], None]:
+    """What a long press of shutdown does: run ``command`` (killed after ``timeout_s``), or in a dry run print it."""
     def run_it() -> None:
         if dry_run:
             print(f"dry run: would run {shlex.join(command)}", flush=True)
             return
         log.info("running %s", shlex.join(command))
-        done = subprocess.run(list(command), check=False)
+        try:
+            done = subprocess.run(list(command), check=False, timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            log.error("%s did not end within %g s; killed", shlex.join(command), timeout_s)
+            return
+        except OSError as err:
+            log.error("cannot run %s: %s", shlex.join(command), err.strerror or err)
+            return
         if done.returncode:
             log.error("%s exited with status %d", shlex.join(command), done.returncode)
     return run_it
@@ -97,7 +104,8 @@ def _run(args: argparse.Namespace) -> int:
         car = Car(source, SafetyGuard(drive, panel), lambda: Follower(params, kalman=kalman),
                   watchdog_s=car_params.watchdog_s, log_dir=args.log, save_frames=args.save_frames,
                   wait_for_start=args.wait,
-                  shutdown=shutdown_action(car_params.shutdown_command, dry_run=args.dry_run))
+                  shutdown=shutdown_action(car_params.shutdown_command, dry_run=args.dry_run,
+                                                  timeout_s=car_params.shutdown_timeout_s))
         return car.run()
 
 
