@@ -25,6 +25,7 @@ from typing import Mapping, Optional, Sequence
 import numpy as np
 from scipy.optimize import least_squares
 
+from controller.motion import control_rates, moving, rates
 from controller.params import MotionParams
 from controller.telemetry import read_telemetry
 
@@ -73,21 +74,12 @@ def motion_rows(cols: Mapping[str, np.ndarray], dead_band_duty: float = 0.6,
     added none); its rates for the same duties are added to the logged ones.
     """
     left, right = cols["duty_left"][:-1], cols["duty_right"][:-1]
-    ok = (np.maximum(left, right) >= dead_band_duty) & cols["visible"][1:].astype(bool)
+    ok = moving(left, right, dead_band_duty) & cols["visible"][1:].astype(bool)
     range_rate, angle_rate = cols["kf_range_rate"][1:], cols["kf_angle_rate"][1:]
     if applied is not None:
-        control = np.maximum(left, right) >= applied.dead_band_duty
-        u_r, u_theta = predicted_rates(
-            np.array([applied.speed_full_mps, applied.speed_decay, applied.yaw_rate_full_dps]), left, right)
-        range_rate, angle_rate = range_rate + np.where(control, u_r, 0.0), angle_rate + np.where(control, u_theta, 0.0)
+        u_r, u_theta = control_rates(applied, left, right)
+        range_rate, angle_rate = range_rate + u_r, angle_rate + u_theta
     return np.column_stack([left, right, range_rate, angle_rate])[ok]
-
-
-def predicted_rates(x: np.ndarray, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. 5-6 per unit time with x = (s_R, s_d, s_theta)."""
-    s_r, s_d, s_theta = x
-    range_rate = -0.5 * s_r * (left + right) * np.exp(-s_d * np.abs(right - left))
-    return range_rate, s_theta * (right - left)
 
 
 def fit_motion(rows: np.ndarray, range_rate_sigma: float = 0.05, angle_rate_sigma: float = 5.0,
@@ -99,7 +91,7 @@ def fit_motion(rows: np.ndarray, range_rate_sigma: float = 0.05, angle_rate_sigm
     left, right, range_rate, angle_rate = rows.T
 
     def residuals(x: np.ndarray) -> np.ndarray:
-        rr, ar = predicted_rates(x, left, right)
+        rr, ar = rates(*x, left, right)
         return np.concatenate([(rr - range_rate) / range_rate_sigma, (ar - angle_rate) / angle_rate_sigma])
 
     sol = least_squares(residuals, np.asarray(start, float), bounds=([0, 0, 0], [5, 50, 1000]))

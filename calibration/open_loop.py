@@ -13,7 +13,7 @@ from typing import Sequence
 import numpy as np
 from scipy.optimize import least_squares
 
-from calibration.motion_fit import predicted_rates
+from controller.motion import rates
 from controller.params import SteeringParams
 from controller.steering import steer
 from twin.physics_params import FollowerPhysics
@@ -82,7 +82,7 @@ def fit_speed_decay(speed_full_mps: float, rows: np.ndarray) -> float:
     left, right, speed = rows.T
 
     def residuals(x: np.ndarray) -> np.ndarray:
-        range_rate, _ = predicted_rates(np.array([speed_full_mps, x[0], 0.0]), left, right)
+        range_rate, _ = rates(speed_full_mps, x[0], 0.0, left, right)
         return -range_rate - speed
 
     return float(least_squares(residuals, [1.0], bounds=([0.0], [50.0])).x[0])

@@ -1,4 +1,4 @@
-"""Detection + duties -> state: the Kalman filter of Eq. 16-20 with the control vector of Eq. 5-8.
+"""Detection + duties -> state: the Kalman filter of Eq. 16-20 with the control vector of Eq. 5-8 (``controller.motion``).
 
 Built on filterpy's ``KalmanFilter``: its ``F``, ``B``, ``H``, ``Q``, ``R``, ``P`` and ``x``
 are the report's A, (identity for U), H, Q, R, P and x.
@@ -10,6 +10,7 @@ import math
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
+from controller.motion import control_vector
 from controller.params import MotionParams, TrackerParams
 
 H_MATRIX = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
@@ -21,21 +22,6 @@ def transition(dt_s: float) -> np.ndarray:
     a = np.eye(4)
     a[0, 2] = a[1, 3] = dt_s
     return a
-
-
-def control_vector(dt_s: float, duty_left: float, duty_right: float, m: MotionParams) -> np.ndarray:
-    """Eq. 5, 6 and 8: U = (u_r, u_theta, 0, 0), zero below the dead band.
-
-    u_r = -dt s_R (d_R + d_L) exp(-s_d |d_R - d_L|) / 2 (the car closes on the ball);
-    u_theta = dt s_theta (d_R - d_L) (turning left moves the ball right, to larger angles).
-    """
-    if max(duty_left, duty_right) < m.dead_band_duty:
-        return np.zeros(4)
-    u_r = -0.5 * dt_s * m.speed_full_mps * (duty_right + duty_left) * math.exp(
-        -abs(duty_right - duty_left) * m.speed_decay
-    )
-    u_theta = dt_s * m.yaw_rate_full_dps * (duty_right - duty_left)
-    return np.array([u_r, u_theta, 0.0, 0.0])
 
 
 class Tracker:

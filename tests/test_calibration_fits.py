@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from calibration.camera_fit import BallSighting, fit_camera, fit_camera_folder
-from calibration.motion_fit import fit_motion, motion_rows, predicted_rates
+from calibration.motion_fit import fit_motion, motion_rows
 from controller.params import MotionParams, TrackerParams, preset
-from controller.tracker import Tracker, control_vector
+from controller.motion import control_vector, rates
+from controller.tracker import Tracker
 
 
 def test_camera_fit_recovers_eq13_and_eq14_from_exact_sightings():
@@ -65,7 +66,7 @@ def test_motion_fit_recovers_known_constants_from_a_log():
     left = rng.uniform(0, 1, n)
     right = rng.uniform(0, 1, n)
     truth = np.array([0.48, 4.2, 140.0])
-    rr, ar = predicted_rates(truth, left, right)
+    rr, ar = rates(*truth, left, right)
     moving = np.maximum(left, right) >= 0.6
     cols = {
         "duty_left": left, "duty_right": right, "visible": np.ones(n + 1, bool)[:n],

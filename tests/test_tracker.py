@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from controller.params import MotionParams, TrackerParams
-from controller.tracker import Tracker, control_vector, transition
+from controller.motion import control_vector
+from controller.tracker import Tracker, transition
 
 MOTION = MotionParams()
 
