@@ -1,0 +1,87 @@
+"""calibration/leader_path.py: the truck's path from sightings, checked on paths of known geometry."""
+import math
+
+import numpy as np
+import pytest
+
+from calibration.leader_path import LeaderPath, arc, read_leader_path, reconstruct, sightings
+
+
+def test_sightings_put_the_ball_where_eq2_says():
+    # camera at (1, 2) looking along +y; a ball 0.5 m away, 90 deg clockwise (to its right) is at +x
+    x, y = sightings(np.array([1.0]), np.array([2.0]), np.array([90.0]), np.array([0.5]), np.array([90.0]))
+    assert (x[0], y[0]) == pytest.approx((1.5, 2.0))
+
+
+def test_an_arc_through_known_ends_is_found_exactly():
+    radius, turned = 0.8, math.radians(150)
+    start, heading = np.array([0.0, 0.0]), 0.3
+    centre = start + radius * np.array([-math.sin(heading), math.cos(heading)])  # turning left
+    end_heading = heading + turned
+    end = centre + radius * np.array([math.sin(end_heading), -math.cos(end_heading)])
+    length, curvature, start_heading = arc(start, heading, end, end_heading)
+    assert length == pytest.approx(radius * turned)
+    assert curvature == pytest.approx(1 / radius)
+    assert start_heading == pytest.approx(heading)
+
+
+def _u_turn(t_s):
+    """A truck at 0.3 m/s: 1 m straight along +x, then a left half circle of radius 0.5 m, then back."""
+    s = 0.3 * t_s
+    straight = np.minimum(s, 1.0)
+    on_arc = np.clip(s - 1.0, 0.0, math.pi * 0.5)
+    back = np.maximum(s - 1.0 - math.pi * 0.5, 0.0)
+    phi = on_arc / 0.5
+    x = straight + 0.5 * np.sin(phi) - back
+    y = 0.5 - 0.5 * np.cos(phi) + 0.0 * back
+    y = np.where(back > 0, 1.0, y)
+    yaw = np.degrees(np.where(back > 0, math.pi, phi))
+    return x, y, yaw
+
+
+def test_a_u_turn_hidden_for_2_s_is_filled_within_2_cm():
+    t_s = np.arange(0.0, 12.0, 0.1)
+    x, y, yaw = _u_turn(t_s)
+    ball_ahead = 0.02
+    bx, by = x + ball_ahead * np.cos(np.radians(yaw)), y + ball_ahead * np.sin(np.radians(yaw))
+    cam = np.array([-0.6, 0.5])  # a follower standing still, looking along +x
+    d = np.stack([bx - cam[0], by - cam[1]])
+    range_m = np.hypot(*d)
+    angle_deg = -np.degrees(np.arctan2(d[1], d[0]))  # clockwise of the camera's heading (0 deg)
+    visible = ~((t_s > 5.0) & (t_s < 7.0))  # blind in the middle of the turn
+    n = len(t_s)
+    path = reconstruct(t_s, np.full(n, cam[0]), np.full(n, cam[1]), np.zeros(n), visible, range_m, angle_deg,
+                       ball_ahead)
+    err = np.hypot(path.x_m - x, path.y_m - y)
+    assert path.seen.tolist() == visible.tolist()
+    assert err[visible].max() < 0.01
+    assert err[~visible].max() < 0.02
+    # a straight line across the gap misses the turn's apex by more than three times as much
+    t0, t1 = np.flatnonzero(~visible)[[0, -1]] + [-1, 1]
+    frac = (t_s[~visible] - t_s[t0]) / (t_s[t1] - t_s[t0])
+    chord = np.hypot(x[t0] + frac * (x[t1] - x[t0]) - x[~visible], y[t0] + frac * (y[t1] - y[t0]) - y[~visible])
+    assert err[~visible].max() < chord.max() / 3
+
+
+def test_leader_path_csv_round_trips_exactly(tmp_path):
+    path = LeaderPath(np.array([0.0, 0.1, 0.2]), np.array([1.0, 1.1, 1.3]), np.array([0.0, 0.1 / 3, 0.2]),
+                      np.array([0.0, 10.0, 179.5]), np.array([True, False, True]))
+    path.write_csv(tmp_path / "leader_path.csv")
+    back = read_leader_path(tmp_path / "leader_path.csv")
+    for name in ("t_s", "x_m", "y_m", "yaw_deg", "seen"):
+        assert getattr(back, name).tolist() == getattr(path, name).tolist()
+    assert path.pose_at(0.05) == pytest.approx((1.05, 0.1 / 6, 5.0))
+
+
+@pytest.mark.parametrize("text, message", [
+    ("t_s,x_m\n", "the header must be"),
+    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n0.1,x,2,3,seen\n", ":3: column 'x_m'"),
+    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n0.1,1,2,3,guessed\n", "column 'source'"),
+    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n0,1,2,3,seen\n", "increasing"),
+    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n", ">= 2 rows"),
+])
+def test_a_bad_leader_path_file_is_one_line_naming_it(tmp_path, text, message):
+    (tmp_path / "p.csv").write_text(text)
+    with pytest.raises(ValueError, match=message) as err:
+        read_leader_path(tmp_path / "p.csv")
+    assert str(tmp_path / "p.csv") in str(err.value) and "\n" not in str(err.value)
