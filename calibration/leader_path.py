@@ -5,21 +5,16 @@ plus the logged range and angle (Eq. 13-14) put the ball on the floor wherever i
 A Rauch-Tung-Striebel smoother (filterpy) on a constant-velocity model smooths those
 sightings; each blind span is filled with one arc of constant speed and curvature, the toy
 truck's binary drive and steering (Section III), fitted to the smoothed poses at both ends
-of the gap. ``leader_path.csv`` holds the result: ``t_s, x_m, y_m, yaw_deg, source``.
+of the gap. The result is a ``twin.leader_path.LeaderPath`` (``leader_path.csv``).
 """
 from __future__ import annotations
 
-import csv
 import math
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
-PATH_COLUMNS = ("t_s", "x_m", "y_m", "yaw_deg", "source")
-"""The columns of ``leader_path.csv``; ``source`` is ``seen`` or ``filled``."""
-SOURCES = ("seen", "filled")
+from twin.leader_path import LeaderPath, wrap_deg
 
 SPEED_NOISE_MPS2 = 0.5
 """Process noise of the smoother: the truck's acceleration, m/s^2 per sqrt(s) (it starts and turns in ~0.3 s)."""
@@ -27,76 +22,6 @@ RANGE_SIGMA_FRAC = 0.1
 """One sigma of a logged range, as a fraction of it (Eq. 15 with the flown car's 0.10 r)."""
 ANGLE_SIGMA_DEG = 1.0
 """One sigma of a logged angle (Eq. 13's 0.5 deg in R plus the mask centroid's jitter)."""
-
-
-@dataclass(frozen=True)
-class LeaderPath:
-    """The truck's floor position and heading (counter-clockwise from +x) at each frame's time."""
-
-    t_s: np.ndarray
-    x_m: np.ndarray
-    y_m: np.ndarray
-    yaw_deg: np.ndarray
-    seen: np.ndarray
-    """True where the ball was seen in that frame, False where the path is filled."""
-
-    def __post_init__(self) -> None:
-        n = len(self.t_s)
-        if n < 2 or any(len(a) != n for a in (self.x_m, self.y_m, self.yaw_deg, self.seen)):
-            raise ValueError(f"a leader path needs >= 2 rows of equal length, got {n}")
-        if not (np.all(np.isfinite(self.t_s)) and np.all(np.diff(self.t_s) > 0)):
-            raise ValueError("leader path: t_s must be finite and increasing")
-        if not all(np.all(np.isfinite(a)) for a in (self.x_m, self.y_m, self.yaw_deg)):
-            raise ValueError("leader path: x_m, y_m and yaw_deg must be finite")
-
-    def pose_at(self, t_s: float) -> tuple[float, float, float]:
-        """(x_m, y_m, yaw_deg) at ``t_s``, linear between rows (the heading along the shorter way round)."""
-        x = float(np.interp(t_s, self.t_s, self.x_m))
-        y = float(np.interp(t_s, self.t_s, self.y_m))
-        yaw = np.degrees(np.unwrap(np.radians(self.yaw_deg)))
-        return x, y, float(_wrap_deg(np.interp(t_s, self.t_s, yaw)))
-
-    def write_csv(self, path: str | Path) -> None:
-        """``leader_path.csv``: floats as ``repr`` (exact round trip)."""
-        with open(path, "w", newline="", encoding="utf-8") as f:
-            writer = csv.writer(f)
-            writer.writerow(PATH_COLUMNS)
-            for row in zip(self.t_s, self.x_m, self.y_m, self.yaw_deg, self.seen):
-                writer.writerow([repr(float(v)) for v in row[:4]] + [SOURCES[0] if row[4] else SOURCES[1]])
-
-
-def read_leader_path(path: str | Path) -> LeaderPath:
-    """A ``leader_path.csv``; a bad file raises ``ValueError`` naming it, the line and the column."""
-    path = Path(path)
-    try:
-        with open(path, newline="", encoding="utf-8") as f:
-            rows = list(csv.reader(f))
-    except (OSError, UnicodeDecodeError) as err:
-        raise ValueError(f"{path}: cannot read a leader path ({getattr(err, 'strerror', None) or err})") from None
-    if not rows or tuple(c.strip() for c in rows[0]) != PATH_COLUMNS:
-        raise ValueError(f"{path}: the header must be {','.join(PATH_COLUMNS)}")
-    values: list[list[float]] = [[], [], [], []]
-    seen: list[bool] = []
-    for line, row in enumerate(rows[1:], start=2):
-        if len(row) != len(PATH_COLUMNS):
-            raise ValueError(f"{path}:{line}: expected {len(PATH_COLUMNS)} fields, got {len(row)}")
-        for i, name in enumerate(PATH_COLUMNS[:4]):
-            try:
-                values[i].append(float(row[i]))
-            except ValueError:
-                raise ValueError(f"{path}:{line}: column {name!r}: {row[i][:40]!r} is not a number") from None
-        if row[4].strip() not in SOURCES:
-            raise ValueError(f"{path}:{line}: column 'source': {row[4][:40]!r} is not one of {SOURCES}")
-        seen.append(row[4].strip() == SOURCES[0])
-    try:
-        return LeaderPath(*(np.array(v) for v in values), np.array(seen, bool))
-    except ValueError as err:
-        raise ValueError(f"{path}: {err}") from None
-
-
-def _wrap_deg(angle_deg: float | np.ndarray) -> np.ndarray:
-    """Into [-180, 180)."""
-    return (np.asarray(angle_deg, float) + 180.0) % 360.0 - 180.0
 
 
 def sightings(camera_x_m: np.ndarray, camera_y_m: np.ndarray, camera_yaw_deg: np.ndarray,
@@ -221,4 +146,4 @@ def reconstruct(t_s: np.ndarray, camera_x_m: np.ndarray, camera_y_m: np.ndarray,
         x[first:after], y[first:after], heading[first:after] = gx, gy, gh
     x -= ball_ahead_m * np.cos(heading)
     y -= ball_ahead_m * np.sin(heading)
-    return LeaderPath(t_s, x, y, _wrap_deg(np.degrees(heading)), seen)
+    return LeaderPath(t_s, x, y, wrap_deg(np.degrees(heading)), seen)

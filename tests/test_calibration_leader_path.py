@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from calibration.leader_path import LeaderPath, arc, read_leader_path, reconstruct, sightings
+from calibration.leader_path import arc, reconstruct, sightings
+from twin.leader_path import LeaderPath, read_leader_path
 
 
 def test_sightings_put_the_ball_where_eq2_says():
