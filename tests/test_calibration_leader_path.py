@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 from calibration.leader_path import arc, reconstruct, sightings
-from twin.leader_path import LeaderPath, read_leader_path
 
 
 def test_sightings_put_the_ball_where_eq2_says():
@@ -62,27 +61,3 @@ def test_a_u_turn_hidden_for_2_s_is_filled_within_2_cm():
     frac = (t_s[~visible] - t_s[t0]) / (t_s[t1] - t_s[t0])
     chord = np.hypot(x[t0] + frac * (x[t1] - x[t0]) - x[~visible], y[t0] + frac * (y[t1] - y[t0]) - y[~visible])
     assert err[~visible].max() < chord.max() / 3
-
-
-def test_leader_path_csv_round_trips_exactly(tmp_path):
-    path = LeaderPath(np.array([0.0, 0.1, 0.2]), np.array([1.0, 1.1, 1.3]), np.array([0.0, 0.1 / 3, 0.2]),
-                      np.array([0.0, 10.0, 179.5]), np.array([True, False, True]))
-    path.write_csv(tmp_path / "leader_path.csv")
-    back = read_leader_path(tmp_path / "leader_path.csv")
-    for name in ("t_s", "x_m", "y_m", "yaw_deg", "seen"):
-        assert getattr(back, name).tolist() == getattr(path, name).tolist()
-    assert path.pose_at(0.05) == pytest.approx((1.05, 0.1 / 6, 5.0))
-
-
-@pytest.mark.parametrize("text, message", [
-    ("t_s,x_m\n", "the header must be"),
-    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n0.1,x,2,3,seen\n", ":3: column 'x_m'"),
-    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n0.1,1,2,3,guessed\n", "column 'source'"),
-    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n0,1,2,3,seen\n", "increasing"),
-    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n", ">= 2 rows"),
-])
-def test_a_bad_leader_path_file_is_one_line_naming_it(tmp_path, text, message):
-    (tmp_path / "p.csv").write_text(text)
-    with pytest.raises(ValueError, match=message) as err:
-        read_leader_path(tmp_path / "p.csv")
-    assert str(tmp_path / "p.csv") in str(err.value) and "\n" not in str(err.value)

@@ -1,0 +1,29 @@
+"""twin/leader_path.py: leader_path.csv round trips and refuses bad files in one line."""
+import numpy as np
+import pytest
+
+from twin.leader_path import LeaderPath, read_leader_path
+
+
+def test_leader_path_csv_round_trips_exactly(tmp_path):
+    path = LeaderPath(np.array([0.0, 0.1, 0.2]), np.array([1.0, 1.1, 1.3]), np.array([0.0, 0.1 / 3, 0.2]),
+                      np.array([0.0, 10.0, 179.5]), np.array([True, False, True]))
+    path.write_csv(tmp_path / "leader_path.csv")
+    back = read_leader_path(tmp_path / "leader_path.csv")
+    for name in ("t_s", "x_m", "y_m", "yaw_deg", "seen"):
+        assert getattr(back, name).tolist() == getattr(path, name).tolist()
+    assert path.pose_at(0.05) == pytest.approx((1.05, 0.1 / 6, 5.0))
+
+
+@pytest.mark.parametrize("text, message", [
+    ("t_s,x_m\n", "the header must be"),
+    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n0.1,x,2,3,seen\n", ":3: column 'x_m'"),
+    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n0.1,1,2,3,guessed\n", "column 'source'"),
+    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n0,1,2,3,seen\n", "increasing"),
+    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n", ">= 2 rows"),
+])
+def test_a_bad_leader_path_file_is_one_line_naming_it(tmp_path, text, message):
+    (tmp_path / "p.csv").write_text(text)
+    with pytest.raises(ValueError, match=message) as err:
+        read_leader_path(tmp_path / "p.csv")
+    assert str(tmp_path / "p.csv") in str(err.value) and "\n" not in str(err.value)
