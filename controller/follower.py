@@ -17,7 +17,6 @@ from controller.params import Params, preset
 from controller.perception import Detection, detect
 from controller.steering import STOP, STOP_COAST_LIMIT, STOP_NO_BALL, Duties, steer, stop
 from controller.telemetry import TelemetryRecord
-from controller.tomlfile import brief
 from controller.tracker import Tracker
 
 MAX_ABS_TIME_S = 1e12
@@ -39,10 +38,10 @@ class Follower:
 
     With the filter on, every frame predicts and a visible ball updates; the law steers
     from the filter. Once the ball has been out of sight for longer than
-    ``tracker.max_coast_s`` (counted from the first frame until it is first seen), the step
-    commands a stop and restarts the filter from x_0, P_0 on every frame until the ball is
-    seen again (a gap between frames that long does the same). With it off, the raw measurement steers and a frame without one
-    commands a stop; the filter then still runs on the visible frames alone (dt since
+    ``tracker.max_coast_s`` (since the last sighting, or the first frame before any), each
+    step commands a stop and restarts the filter from x_0, P_0 until the ball is seen again
+    (a gap between frames that long does the same). With the filter off, the raw measurement
+    steers and a frame without one commands a stop; the filter then still runs on the visible frames alone (dt since
     the last visible one), as the 2019 car did for its log, but drives nothing.
 
     >>> import numpy as np
@@ -112,13 +111,13 @@ class Follower:
         return steer(self.tracker.range_m, self.tracker.angle_deg, self.params.steering)
 
     def _check_time(self, t_s: Any) -> float:
-        """``t_s`` as a float; ``ValueError`` unless a real number within +-``MAX_ABS_TIME_S``, not earlier than the last."""
+        """``t_s`` as a float; ``ValueError`` unless a real number within +-``MAX_ABS_TIME_S``, not before the last."""
         if isinstance(t_s, bool) or not isinstance(t_s, Real):
-            raise ValueError(f"frame time must be a real number of seconds, got {brief(t_s)}")
+            raise ValueError(f"frame time must be a real number of seconds, got a {type(t_s).__name__}")
         try:
             t_s = float(t_s)
         except OverflowError:
-            raise ValueError(f"frame time must be finite, got {brief(t_s)}") from None
+            raise ValueError("frame time must be finite, got a number beyond a float's range") from None
         if not math.isfinite(t_s):
             raise ValueError(f"frame time must be finite, got {t_s!r}")
         if abs(t_s) > MAX_ABS_TIME_S:

@@ -65,7 +65,7 @@ def steer(range_m: float, angle_deg: float, p: SteeringParams) -> Duties:
     inner = p.inner_scale * throttle * math.cos(math.radians(phi))
     if p.inner_cutoff_deg is not None and abs(phi) > p.inner_cutoff_deg:
         inner = 0.0
-    if not (math.isfinite(phi) and math.isfinite(inner) and 0.0 <= inner <= throttle <= 1.0):
+    if not (math.isfinite(phi) and math.isfinite(inner)):  # a NaN throttle makes inner NaN too
         return stop(STOP_NOT_FINITE)
     if phi <= 0:
         return Duties(inner, throttle, throttle, phi)

@@ -223,7 +223,8 @@ def test_no_params_within_their_bounds_and_no_time_within_range_make_the_filter_
     t_s = -1e12
     for visible, range_m, angle_deg, sigma_m, dt in steps:
         t_s = min(t_s + dt, 1e12)
-        d = Detection(visible, 1.0, 40.0, 30.0, 10, 0.2, angle_deg, range_m, sigma_m) if visible else detect(BLANK, params)
+        d = (Detection(visible, 1.0, 40.0, 30.0, 10, 0.2, angle_deg, range_m, sigma_m) if visible
+             else detect(BLANK, params))
         cmd = f.step_detection(d, t_s)
         assert 0.0 <= cmd.duty_left <= 1.0 and 0.0 <= cmd.duty_right <= 1.0
         assert cmd.record.stop_reason != "not_finite"

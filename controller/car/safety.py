@@ -32,9 +32,9 @@ class SafetyGuard:
     """The only writer of the motors, the turn signals and the active and error LEDs.
 
     ``arm`` lets commands through and lights *active*; ``command`` sends duties and the
-    turn signals (both lit while a coast stop waits for the ball); ``trip(reason)`` is a safe stop (motors off, latched, *error* lit,
-    the reason logged); ``halt`` stops without a fault. Thread-safe: the watchdog and
-    the buttons call it from their threads.
+    turn signals (both lit while a coast stop waits for the ball); ``trip(reason)`` is a
+    safe stop (motors off, latched, *error* lit, the reason logged); ``halt`` stops without
+    a fault. Thread-safe: the watchdog and the buttons call it from their threads.
     """
 
     def __init__(self, drive: L293DDrive, panel: Panel) -> None:
