@@ -42,13 +42,18 @@ def read_text_file(path: Path, what: str, limit_bytes: int = MAX_TOML_BYTES) -> 
         raise ValueError(f"{path}: no such {what} file") from None
     except OSError as err:
         raise ValueError(f"{path}: cannot read: {err.strerror or err}") from None
-    with os.fdopen(fd, "rb") as f:
+    try:
         mode = os.fstat(fd).st_mode
         if stat.S_ISDIR(mode):
             raise ValueError(f"{path}: is a directory, expected a TOML file")
         if not stat.S_ISREG(mode):
             raise ValueError(f"{path}: not a regular file, expected a TOML file")
-        data = f.read(limit_bytes + 1)
+        file = os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+    with file:
+        data = file.read(limit_bytes + 1)
     if len(data) > limit_bytes:
         raise ValueError(f"{path}: larger than {limit_bytes} bytes, too large for a {what} file")
     try:

@@ -56,6 +56,10 @@ def test_a_fifo_is_refused_at_once(tmp_path):
     assert done[0] == f"{path}: not a regular file, expected a TOML file"
 
 
+def test_a_directory_is_named(tmp_path):
+    assert _refused(tmp_path) == f"{tmp_path}: is a directory, expected a TOML file"
+
+
 def test_a_huge_value_gives_a_short_message(tmp_path):
     path = tmp_path / "huge.toml"
     path.write_text('[perception]\ncolor = "' + "r" * 500_000 + '"\n')
