@@ -56,6 +56,16 @@ def numbers4(default: tuple[float, ...], units: tuple[str, ...], bounds: tuple[B
     return field(default=default, metadata={"unit": units, "bound": bounds, "eq": eq})
 
 
+def integer(default: int, unit: str, low: int, high: int, eq: str) -> Any:
+    """An integer field in [low, high] (a pin number, a pixel count)."""
+    return field(default=default, metadata={"unit": unit, "bound": Bound(low, high), "eq": eq, "integer": True})
+
+
+def words(default: tuple[str, ...], eq: str) -> Any:
+    """A field of one or more non-empty strings (a command line)."""
+    return field(default=default, metadata={"eq": eq, "words": True})
+
+
 def flag(default: bool, eq: str) -> Any:
     """A true/false field."""
     return field(default=default, metadata={"eq": eq, "flag": True})
@@ -210,8 +220,9 @@ def check_number(name: str, value: Any, bound: Bound) -> None:
 def check_field(name: str, value: Any, metadata: Mapping[str, Any]) -> None:
     """``ValueError`` naming ``name`` unless ``value`` fits the field's ``metadata``.
 
-    The metadata of ``number``, ``numbers4``, ``flag`` and ``choice``: a ``bound`` (a tuple of
-    bounds for a vector), ``flag`` or ``choices``; an ``optional`` number may be None.
+    The metadata of ``number``, ``integer``, ``numbers4``, ``words``, ``flag`` and ``choice``: a
+    ``bound`` (a tuple of bounds for a vector), ``words``, ``flag`` or ``choices``; an ``optional``
+    number may be None.
     """
     if "choices" in metadata:
         if value not in metadata["choices"]:
@@ -219,6 +230,11 @@ def check_field(name: str, value: Any, metadata: Mapping[str, Any]) -> None:
     elif metadata.get("flag"):
         if not isinstance(value, bool):
             raise ValueError(f"{name}: expected true or false, got {brief(value)}")
+    elif metadata.get("words"):
+        if not isinstance(value, tuple) or not value or not all(isinstance(w, str) and w for w in value):
+            raise ValueError(f"{name}: expected a non-empty list of non-empty strings, got {brief(value)}")
+    elif metadata.get("integer") and (isinstance(value, bool) or not isinstance(value, int)):
+        raise ValueError(f"{name}: expected an integer, got {brief(value)}")
     elif isinstance(metadata["bound"], tuple):
         bounds = metadata["bound"]
         if not isinstance(value, tuple) or len(value) != len(bounds):

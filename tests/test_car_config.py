@@ -1,5 +1,6 @@
 """controller/car/config.py: the [car] table, its defaults and its validation."""
 import dataclasses
+import re
 
 import pytest
 
@@ -84,3 +85,22 @@ def test_car_params_are_frozen_and_validated_on_replace():
         car.watchdog_s = 1.0
     with pytest.raises(ValueError, match="car.left_forward_pin"):
         dataclasses.replace(car, left_forward_pin=12)
+
+
+def test_every_car_field_declares_its_bound_or_kind_in_its_metadata():
+    for f in dataclasses.fields(CarParams):
+        meta = f.metadata
+        assert meta["eq"].startswith("Section"), f.name
+        assert meta.get("flag") or meta.get("words") or ("bound" in meta and "unit" in meta), f.name
+        if f.name.endswith("_pin"):
+            assert meta.get("integer") and (meta["bound"].low, meta["bound"].high) == (0, 27)
+
+
+@pytest.mark.parametrize("table, message", [
+    ("watchdog_s = 3600", "car.watchdog_s: must be in (0, 10], got 3600"),
+    ("long_press_s = 1e9", "car.long_press_s: must be in (0, 60], got 1000000000.0"),
+    ("camera_width_px = 80.0", "car.camera_width_px: expected an integer, got 80.0"),
+])
+def test_absurd_car_values_are_out_of_their_bounds(tmp_path, table, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        load_config(write(tmp_path, f"[car]\n{table}\n"))

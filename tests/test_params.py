@@ -4,6 +4,7 @@ import math
 import re
 
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from controller.params import (
     PRESETS, MotionParams, Params, PerceptionParams, SteeringParams, TrackerParams, dumps_params,
@@ -150,3 +151,28 @@ def test_max_coast_s_loads_and_round_trips(tmp_path):
     assert p.tracker.max_coast_s == 2.5 and preset("paper").tracker.max_coast_s == 4.0
     save_params(p, path)
     assert load_params(path) == p
+
+
+TOML_VALUES = st.recursive(
+    st.one_of(st.booleans(), st.integers(), st.integers(min_value=10 ** 300, max_value=10 ** 400), st.floats(),
+              st.text(max_size=5)),
+    lambda inner: st.one_of(st.lists(inner, max_size=5), st.dictionaries(st.text(max_size=3), inner, max_size=3)),
+    max_leaves=8,
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(section=st.sampled_from(["perception", "tracker", "motion", "steering", "car"]), data=st.data())
+def test_any_toml_value_in_any_field_is_accepted_or_a_value_error(section, data):
+    from controller.car.config import CarParams, car_params_from_dict
+    cls = {"perception": PerceptionParams, "tracker": TrackerParams, "motion": MotionParams,
+           "steering": SteeringParams, "car": CarParams}[section]
+    names = [f.name for f in dataclasses.fields(cls)]
+    table = data.draw(st.dictionaries(st.sampled_from(names), TOML_VALUES, min_size=1, max_size=3))
+    try:
+        if section == "car":
+            car_params_from_dict(table)
+        else:
+            params_from_dict({section: table})
+    except ValueError as err:
+        assert section in str(err) and len(str(err)) < 600

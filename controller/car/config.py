@@ -17,11 +17,13 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Callable, Optional
 
-from controller.params import Bound, Params, check_number, params_from_dict, replace_from_table
-from controller.tomlfile import brief, load_toml
+from controller.params import (
+    Params, check_fields, flag, integer, number, params_from_dict, replace_from_table, words,
+)
+from controller.tomlfile import load_toml
 
-BCM_PINS = range(0, 28)
-"""GPIO numbers (BCM) on the Pi's 40-pin header."""
+BCM_PINS = (0, 27)
+"""Lowest and highest GPIO number (BCM) on the Pi's 40-pin header."""
 
 
 @dataclass(frozen=True)
@@ -34,53 +36,53 @@ class CarParams:
     (12, 0.3)
     """
 
-    left_pwm_pin: int = 12
+    left_pwm_pin: int = integer(12, "BCM", *BCM_PINS, "Section III")
     """L293D enable of the left wheel pair (EN 1,2): the PWM duty."""
-    right_pwm_pin: int = 13
+    right_pwm_pin: int = integer(13, "BCM", *BCM_PINS, "Section III")
     """L293D enable of the right wheel pair (EN 3,4): the PWM duty."""
-    left_forward_pin: int = 6
+    left_forward_pin: int = integer(6, "BCM", *BCM_PINS, "Section III")
     """L293D input driven high to turn the left wheels forward."""
-    left_backward_pin: int = 22
+    left_backward_pin: int = integer(22, "BCM", *BCM_PINS, "Section III")
     """L293D input driven high to turn the left wheels backward (held low: Eq. 21 never reverses)."""
-    right_forward_pin: int = 23
+    right_forward_pin: int = integer(23, "BCM", *BCM_PINS, "Section III")
     """L293D input driven high to turn the right wheels forward."""
-    right_backward_pin: int = 24
+    right_backward_pin: int = integer(24, "BCM", *BCM_PINS, "Section III")
     """L293D input driven high to turn the right wheels backward (held low)."""
-    pwm_frequency_hz: float = 100.0
+    pwm_frequency_hz: float = number(100.0, "Hz", 0, 10_000, "Section III", low_open=True)
     """PWM frequency on the enable pins."""
-    left_turn_led_pin: int = 4
+    left_turn_led_pin: int = integer(4, "BCM", *BCM_PINS, "Section III")
     """LED lit while the car is commanded to turn left (left duty below the right)."""
-    right_turn_led_pin: int = 9
+    right_turn_led_pin: int = integer(9, "BCM", *BCM_PINS, "Section III")
     """LED lit while the car is commanded to turn right."""
-    error_led_pin: int = 5
+    error_led_pin: int = integer(5, "BCM", *BCM_PINS, "Section III")
     """LED lit from a safe stop (a fault) until the next start."""
-    ready_led_pin: int = 16
+    ready_led_pin: int = integer(16, "BCM", *BCM_PINS, "Section III")
     """LED lit while the software is up."""
-    active_led_pin: int = 26
+    active_led_pin: int = integer(26, "BCM", *BCM_PINS, "Section III")
     """LED lit while the controller drives the motors."""
-    start_stop_button_pin: int = 21
+    start_stop_button_pin: int = integer(21, "BCM", *BCM_PINS, "Section III")
     """Button that starts and stops the controller."""
-    shutdown_button_pin: int = 14
+    shutdown_button_pin: int = integer(14, "BCM", *BCM_PINS, "Section III")
     """Button that, held for ``long_press_s``, runs ``shutdown_command``."""
-    buttons_pull_up: bool = True
+    buttons_pull_up: bool = flag(True, "Section III")
     """Buttons connect their pin to ground (internal pull-up); False: to 3.3 V (pull-down)."""
-    button_bounce_s: float = 0.05
+    button_bounce_s: float = number(0.05, "s", 0, 1, "Section III")
     """Contact bounce ignored after a button edge."""
-    long_press_s: float = 3.0
+    long_press_s: float = number(3.0, "s", 0, 60, "Section III", low_open=True)
     """How long the shutdown button must be held."""
-    shutdown_command: tuple[str, ...] = ("systemctl", "poweroff")
+    shutdown_command: tuple[str, ...] = words(("systemctl", "poweroff"), "Section III")
     """Run (no shell) on a long press of shutdown; a dry run only prints it."""
-    shutdown_timeout_s: float = 30.0
+    shutdown_timeout_s: float = number(30.0, "s", 0, 600, "Section III", low_open=True)
     """The shutdown command is killed, and the failure logged, when it has not ended after this long."""
-    turn_led_min_duty_diff: float = 0.05
+    turn_led_min_duty_diff: float = number(0.05, "duty", 0, 1, "Section III")
     """A turn signal lights when the two duties differ by more than this."""
-    camera_width_px: int = 80
+    camera_width_px: int = integer(80, "px", 1, 4096, "Section V")
     """Frame width delivered to the controller (the report's 80x60, Section V)."""
-    camera_height_px: int = 60
+    camera_height_px: int = integer(60, "px", 1, 4096, "Section V")
     """Frame height delivered to the controller."""
-    camera_rate_hz: float = 30.0
+    camera_rate_hz: float = number(30.0, "Hz", 0, 1000, "Section V", low_open=True)
     """Fixed sensor frame rate; above the loop's 10-15 Hz so the loop, not the camera, sets the pace."""
-    watchdog_s: float = 0.5
+    watchdog_s: float = number(0.5, "s", 0, 10, "Section V", low_open=True)
     """Safe stop when no camera frame has come for this long while the controller drives."""
 
     def __post_init__(self) -> None:
@@ -90,46 +92,15 @@ class CarParams:
 PIN_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(CarParams) if f.name.endswith("_pin"))
 
 
-def _field(name: str) -> str:
-    return f"car.{name}"
-
-
-def _number(name: str, value: Any, *, low: float, low_open: bool, high: float) -> None:
-    check_number(_field(name), value, Bound(low, high, low_open=low_open))
-
-
-def _integer(name: str, value: Any, allowed: range) -> None:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError(f"{_field(name)}: expected an integer, got {brief(value)}")
-    if value not in allowed:
-        raise ValueError(f"{_field(name)}: must be in [{allowed.start}, {allowed.stop - 1}], got {brief(value)}")
-
-
 def validate_car(car: CarParams) -> None:
-    """Raise ``ValueError`` naming the first bad field of ``car``."""
+    """Raise ``ValueError`` naming the first bad field of ``car``: its bound (field metadata), then a pin used twice."""
+    check_fields(car, "car")
     seen: dict[int, str] = {}
     for name in PIN_FIELDS:
         pin = getattr(car, name)
-        _integer(name, pin, BCM_PINS)
         if pin in seen:
-            raise ValueError(f"{_field(name)}: BCM {pin} is already {_field(seen[pin])}")
+            raise ValueError(f"car.{name}: BCM {pin} is already car.{seen[pin]}")
         seen[pin] = name
-    _number("pwm_frequency_hz", car.pwm_frequency_hz, low=0.0, low_open=True, high=10_000.0)
-    if not isinstance(car.buttons_pull_up, bool):
-        raise ValueError(f"{_field('buttons_pull_up')}: expected true or false, got {brief(car.buttons_pull_up)}")
-    _number("button_bounce_s", car.button_bounce_s, low=0.0, low_open=False, high=1.0)
-    _number("long_press_s", car.long_press_s, low=0.0, low_open=True, high=60.0)
-    command = car.shutdown_command
-    if (not isinstance(command, tuple) or not command
-            or not all(isinstance(word, str) and word for word in command)):
-        raise ValueError(f"{_field('shutdown_command')}: expected a non-empty list of non-empty strings, "
-                         f"got {brief(command)}")
-    _number("shutdown_timeout_s", car.shutdown_timeout_s, low=0.0, low_open=True, high=600.0)
-    _number("turn_led_min_duty_diff", car.turn_led_min_duty_diff, low=0.0, low_open=False, high=1.0)
-    _integer("camera_width_px", car.camera_width_px, range(1, 4097))
-    _integer("camera_height_px", car.camera_height_px, range(1, 4097))
-    _number("camera_rate_hz", car.camera_rate_hz, low=0.0, low_open=True, high=1000.0)
-    _number("watchdog_s", car.watchdog_s, low=0.0, low_open=True, high=10.0)
 
 
 def options_for(device: Callable[..., Any], car: CarParams) -> dict[str, Any]:
