@@ -26,6 +26,11 @@ BCM_PINS = (0, 27)
 """Lowest and highest GPIO number (BCM) on the Pi's 40-pin header."""
 
 
+def _pin(default: int) -> Any:
+    """A field holding a BCM pin number of the car's circuit board (report Section III)."""
+    return integer(default, "BCM", *BCM_PINS, "Section III")
+
+
 @dataclass(frozen=True)
 class CarParams:
     """Pins (BCM numbers), PWM, buttons, camera and safety timings of the follower car.
@@ -36,33 +41,33 @@ class CarParams:
     (12, 0.3)
     """
 
-    left_pwm_pin: int = integer(12, "BCM", *BCM_PINS, "Section III")
+    left_pwm_pin: int = _pin(12)
     """L293D enable of the left wheel pair (EN 1,2): the PWM duty."""
-    right_pwm_pin: int = integer(13, "BCM", *BCM_PINS, "Section III")
+    right_pwm_pin: int = _pin(13)
     """L293D enable of the right wheel pair (EN 3,4): the PWM duty."""
-    left_forward_pin: int = integer(6, "BCM", *BCM_PINS, "Section III")
+    left_forward_pin: int = _pin(6)
     """L293D input driven high to turn the left wheels forward."""
-    left_backward_pin: int = integer(22, "BCM", *BCM_PINS, "Section III")
+    left_backward_pin: int = _pin(22)
     """L293D input driven high to turn the left wheels backward (held low: Eq. 21 never reverses)."""
-    right_forward_pin: int = integer(23, "BCM", *BCM_PINS, "Section III")
+    right_forward_pin: int = _pin(23)
     """L293D input driven high to turn the right wheels forward."""
-    right_backward_pin: int = integer(24, "BCM", *BCM_PINS, "Section III")
+    right_backward_pin: int = _pin(24)
     """L293D input driven high to turn the right wheels backward (held low)."""
     pwm_frequency_hz: float = number(100.0, "Hz", 0, 10_000, "Section III", low_open=True)
     """PWM frequency on the enable pins."""
-    left_turn_led_pin: int = integer(4, "BCM", *BCM_PINS, "Section III")
+    left_turn_led_pin: int = _pin(4)
     """LED lit while the car is commanded to turn left (left duty below the right)."""
-    right_turn_led_pin: int = integer(9, "BCM", *BCM_PINS, "Section III")
+    right_turn_led_pin: int = _pin(9)
     """LED lit while the car is commanded to turn right."""
-    error_led_pin: int = integer(5, "BCM", *BCM_PINS, "Section III")
+    error_led_pin: int = _pin(5)
     """LED lit from a safe stop (a fault) until the next start."""
-    ready_led_pin: int = integer(16, "BCM", *BCM_PINS, "Section III")
+    ready_led_pin: int = _pin(16)
     """LED lit while the software is up."""
-    active_led_pin: int = integer(26, "BCM", *BCM_PINS, "Section III")
+    active_led_pin: int = _pin(26)
     """LED lit while the controller drives the motors."""
-    start_stop_button_pin: int = integer(21, "BCM", *BCM_PINS, "Section III")
+    start_stop_button_pin: int = _pin(21)
     """Button that starts and stops the controller."""
-    shutdown_button_pin: int = integer(14, "BCM", *BCM_PINS, "Section III")
+    shutdown_button_pin: int = _pin(14)
     """Button that, held for ``long_press_s``, runs ``shutdown_command``."""
     buttons_pull_up: bool = flag(True, "Section III")
     """Buttons connect their pin to ground (internal pull-up); False: to 3.3 V (pull-down)."""
