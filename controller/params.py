@@ -1,6 +1,8 @@
 """Every constant of the report's Sections IV-V, one frozen dataclass per stage.
 
-Each field carries its unit in its name and cites the report's equation. Two presets:
+Each field carries its unit in its name and, in its ``metadata`` (``number``, ``choice``,
+``flag`` ...), its unit, its physical bound and the report's equation; ``validate`` checks
+every field against its metadata. Two presets:
 
 - ``paper``: the values printed in the report's text.
 - ``flown2019``: what the real car ran in the recorded runs of
