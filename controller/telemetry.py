@@ -70,8 +70,12 @@ class TelemetryRecord:
 COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(TelemetryRecord))
 """The controller's columns, in file order."""
 
-_BOOL_COLUMNS = frozenset(f.name for f in fields(TelemetryRecord) if f.type == "bool")
-_INT_COLUMNS = frozenset(f.name for f in fields(TelemetryRecord) if f.type == "int")
+_KINDS = {f.name: f.type for f in fields(TelemetryRecord)}
+TEXT_COLUMNS: frozenset[str] = frozenset(name for name, kind in _KINDS.items() if kind == "str")
+"""Columns that hold text: the record's ``str`` fields. Every other column, of the record
+or not (a twin's ground truth, the 2019 car's log), must hold numbers or booleans."""
+_BOOL_WORDS = {"1": True, "0": False, "true": True, "false": False}
+"""Boolean cells: this writer's 1/0, the 2019 car's True/False."""
 
 
 def format_value(value: Any) -> str:
@@ -131,43 +135,82 @@ class TelemetryWriter:
         self.close()
 
 
-def _column_array(name: str, cells: list[str]) -> np.ndarray:
-    if name in _BOOL_COLUMNS:
-        return np.array([c.strip().lower() in ("1", "true") for c in cells], dtype=bool)
-    if name in _INT_COLUMNS:
-        return np.array([int(float(c)) for c in cells], dtype=np.int64)
+class _BadCell(ValueError):
+    """A cell that does not fit its column; ``row`` is its index among the cells."""
+
+    def __init__(self, row: int, message: str) -> None:
+        super().__init__(message)
+        self.row = row
+
+
+def _number(cell: str, row: int) -> float:
     try:
-        return np.array([float(c) for c in cells], dtype=np.float64)
+        return float(cell)
     except ValueError:
+        raise _BadCell(row, f"{cell[:40]!r} is not a number") from None
+
+
+def _column_array(name: str, cells: Sequence[str]) -> np.ndarray:
+    """The cells of one column as an array of the column's kind; ``_BadCell`` on a cell that does not fit."""
+    kind = _KINDS.get(name)
+    if kind == "str":
+        for row, cell in enumerate(cells):
+            if "\0" in cell:
+                raise _BadCell(row, "NUL byte in text")
         return np.array(cells, dtype=object)
+    if kind == "bool" or (kind is None and cells and cells[0].strip().lower() in ("true", "false")):
+        flags = [_BOOL_WORDS.get(c.strip().lower()) for c in cells]
+        bad = next((row for row, flag in enumerate(flags) if flag is None), None)
+        if bad is not None:
+            raise _BadCell(bad, f"{cells[bad][:40]!r} is not a boolean (1/0 or true/false)")
+        return np.array(flags, dtype=bool)
+    values = [_number(c, row) for row, c in enumerate(cells)]
+    if kind == "int":
+        bad = next((row for row, v in enumerate(values) if not (v.is_integer() and abs(v) <= 2**53)), None)
+        if bad is not None:
+            raise _BadCell(bad, f"{cells[bad][:40]!r} is not a whole number")
+        return np.array(values, dtype=np.float64).astype(np.int64)
+    return np.array(values, dtype=np.float64)
 
 
 def read_telemetry(path: str | Path) -> dict[str, np.ndarray]:
-    """Columns of a telemetry CSV as arrays (bool, int64, float64, or object for text).
+    """Columns of a telemetry CSV as arrays (bool, int64, float64, or object for ``TEXT_COLUMNS``).
 
-    A file that is not UTF-8, empty or ragged raises ``ValueError`` starting with its path.
+    A file that is not UTF-8, empty, ragged, or with a cell that does not fit its column
+    raises ``ValueError`` ``path:line: ...``.
     """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError:
         raise ValueError(f"{path}: not UTF-8 text; expected a telemetry CSV") from None
-    try:
-        return parse_telemetry(text)
-    except ValueError as err:
-        raise ValueError(f"{path}: {err}") from None
+    return parse_telemetry(text, str(path))
 
 
-def parse_telemetry(text: str) -> dict[str, np.ndarray]:
-    """Columns of telemetry CSV text; raises ``ValueError`` on a ragged file."""
-    rows = list(csv.reader(io.StringIO(text)))
-    if not rows:
-        raise ValueError("empty telemetry file: no header")
-    header, body = rows[0], rows[1:]
-    for i, row in enumerate(body, start=2):
+def parse_telemetry(text: str, source: str = "telemetry") -> dict[str, np.ndarray]:
+    """Columns of telemetry CSV text; ``ValueError`` ``source:line: ...`` on a ragged row or a bad cell.
+
+    Text columns are only the record's ``str`` fields (``TEXT_COLUMNS``); a cell of any
+    other column that is not a number (or a boolean, in a boolean column) is refused,
+    NUL bytes included.
+    """
+    reader = csv.reader(io.StringIO(text))
+    header = next(reader, None)
+    if header is None:
+        raise ValueError(f"{source}: empty telemetry file: no header")
+    body, lines = [], []
+    for row in reader:
         if len(row) != len(header):
-            raise ValueError(f"telemetry line {i}: {len(row)} cells, header has {len(header)}")
-    return {name: _column_array(name, [row[j] for row in body]) for j, name in enumerate(header)}
+            raise ValueError(f"{source}:{reader.line_num}: {len(row)} cells, header has {len(header)}")
+        body.append(row)
+        lines.append(reader.line_num)
+    columns = {}
+    for j, name in enumerate(header):
+        try:
+            columns[name] = _column_array(name, [row[j] for row in body])
+        except _BadCell as bad:
+            raise ValueError(f"{source}:{lines[bad.row]}: column {name!r}: {bad}") from None
+    return columns
 
 
 def records_to_columns(records: Iterable[TelemetryRecord]) -> dict[str, np.ndarray]:

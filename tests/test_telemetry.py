@@ -52,7 +52,7 @@ def test_extra_values_must_match_the_columns(tmp_path):
 
 
 def test_ragged_file_is_refused():
-    with pytest.raises(ValueError, match="line 3"):
+    with pytest.raises(ValueError, match="^telemetry:3: 1 cells"):
         parse_telemetry("a,b\n1,2\n3\n")
     with pytest.raises(ValueError, match="empty"):
         parse_telemetry("")
@@ -69,9 +69,48 @@ def test_same_input_same_bytes(tmp_path):
 def test_a_broken_telemetry_file_is_named_in_the_error(tmp_path):
     ragged = tmp_path / "ragged.csv"
     ragged.write_text("t_s,visible\n0.0,1\n0.1\n")
-    with pytest.raises(ValueError, match=r"ragged\.csv: telemetry line 3: 1 cells, header has 2"):
+    with pytest.raises(ValueError, match=r"ragged\.csv:3: 1 cells, header has 2"):
         read_telemetry(ragged)
     latin = tmp_path / "latin.csv"
     latin.write_bytes("t_s,visible\n0.0,\xe9\n".encode("latin-1"))
     with pytest.raises(ValueError, match=r"latin\.csv: not UTF-8 text; expected a telemetry CSV"):
         read_telemetry(latin)
+
+
+def _one_row(tmp_path, edits: dict[str, str]):
+    """A telemetry.csv of three real records whose second row (line 3) has ``edits``."""
+    path = tmp_path / "telemetry.csv"
+    with TelemetryWriter(path, extra_columns=("true_range_m",)) as w:
+        for i, r in enumerate(_records(3)):
+            w.write(r, extra={"true_range_m": 0.5})
+    lines = path.read_text().splitlines()
+    header, row = lines[0].split(","), lines[2].split(",")
+    for column, cell in edits.items():
+        row[header.index(column)] = cell
+    lines[2] = ",".join(row)
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.parametrize("column,cell,reason", [
+    ("duty_left", "fast", "'fast' is not a number"),
+    ("range_m", "0.5\0\0", "'0.5\\x00\\x00' is not a number"),
+    ("true_range_m", "\0", "'\\x00' is not a number"),          # extra columns are numbers too
+    ("frame", "1.5", "'1.5' is not a whole number"),
+    ("frame", "nan", "'nan' is not a whole number"),
+    ("visible", "yes", "'yes' is not a boolean (1/0 or true/false)"),
+    ("t_s", "", "'' is not a number"),
+])
+def test_text_or_nul_in_a_numeric_column_is_refused_with_file_line_and_column(tmp_path, column, cell, reason):
+    path = _one_row(tmp_path, {column: cell})
+    with pytest.raises(ValueError) as err:
+        read_telemetry(path)
+    assert str(err.value) == f"{path}:3: column {column!r}: {reason}"
+
+
+def test_columns_outside_the_record_are_numbers_or_booleans():
+    cols = parse_telemetry("time_s,leader_visible,speed\n0.1,True,inf\n0.2,false,nan\n")  # the 2019 car's log
+    assert cols["leader_visible"].dtype == bool and list(cols["leader_visible"]) == [True, False]
+    assert cols["speed"].dtype == np.float64 and np.isinf(cols["speed"][0]) and np.isnan(cols["speed"][1])
+    with pytest.raises(ValueError, match=r"^telemetry:3: column 'leader_visible': '1.5' is not a boolean"):
+        parse_telemetry("time_s,leader_visible\n0.1,True\n0.2,1.5\n")

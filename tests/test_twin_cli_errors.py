@@ -74,10 +74,10 @@ def _header_only(rows: list[list[str]]) -> None:
 @pytest.mark.parametrize("edit,phrase", [
     (_drop_column("kf_angle_rate"), "missing column(s) kf_angle_rate; motion-fit needs telemetry written by "
                                     "this project's follower (`twin run` or `follower-car run`)"),
-    (_set_cell("kf_angle_rate", "fast"), f"line {BROKEN_LINE}: kf_angle_rate is 'fast', expected a finite number"),
+    (_set_cell("kf_angle_rate", "fast"), f":{BROKEN_LINE}: column 'kf_angle_rate': 'fast' is not a number"),
     (_set_cell("kf_range_rate", "nan"), f"line {BROKEN_LINE}: kf_range_rate is 'nan', expected a finite number"),
     (_set_cell("duty_right", "nan"), f"line {BROKEN_LINE}: duty_right is 'nan', expected a finite number"),
-    (_cut_row, f"line {BROKEN_LINE}: 3 cells"),
+    (_cut_row, f":{BROKEN_LINE}: 3 cells"),
     (_header_only, "0 frame(s) with the ball visible and a duty at or above the dead band"),
 ], ids=["missing-column", "text-rate", "nan-rate", "nan-duty", "ragged-row", "no-rows"])
 def test_motion_fit_refuses_a_broken_log(follower_log, tmp_path, capfd, edit, phrase):
