@@ -1,11 +1,14 @@
 """Run the whole controller over a recorded run and say how far it is from the recorded log.
 
-    python -m controller.replay RUN_DIR [--preset flown2019] [--params FILE]
+    python -m controller.replay RUN_DIR [--preset P | --params FILE]
                                 [--no-kalman] [--from-log] [--out OUT.csv]
 
 Without ``--from-log`` every frame of ``frames.npz`` goes through ``Follower.step``
-(detection, filter, law). With it, the log's own measurements (visible, range_m,
-angle_deg, area_px, t_s) feed the filter and the law, to check those in isolation.
+(detection, filter, law), one frame in memory at a time. With it, the log's own
+measurements (visible, range_m, angle_deg, area_px, t_s) feed the filter and the law, to
+check those in isolation, and no frame is read. The params are the run's own
+``params.toml`` when the folder has one, else ``DEFAULT_PRESET``; ``--preset`` or
+``--params`` override both.
 """
 from __future__ import annotations
 
@@ -21,9 +24,11 @@ import numpy as np
 from controller.follower import Follower
 from controller.params import Params, load_params, preset
 from controller.perception import Detection, measurement, not_visible
-from controller.runlog import RecordedRun, load_run
+from controller.runlog import PARAMS_NAME, RecordedRun, load_run
 from controller.telemetry import TelemetryRecord, TelemetryWriter, records_to_columns
 
+DEFAULT_PRESET = "flown2019"
+"""The params of a folder without ``params.toml``: the 2019 car's runs have none."""
 COMPARED_COLUMNS = ("duty_left", "duty_right", "range_m", "angle_deg", "area_px", "kf_range_m", "kf_angle_deg")
 MEASUREMENT_COLUMNS = frozenset({"range_m", "angle_deg", "area_px"})
 FILTER_COLUMNS = frozenset({"kf_range_m", "kf_angle_deg"})
@@ -37,8 +42,11 @@ class Replay:
     replayed: dict[str, np.ndarray]
     """This controller's telemetry columns, one row per recorded frame."""
     records: list[TelemetryRecord]
-    masks: Optional[np.ndarray]
-    """(N, H, W) bool masks this controller computed (None with ``from_log``)."""
+    mask_iou: Optional[np.ndarray]
+    """(N,) IoU of this controller's mask with the recorded one, two empty masks counting as 1
+    (None with ``from_log`` or without recorded masks)."""
+    mask_either: Optional[np.ndarray]
+    """(N,) bool: at least one of the two masks is non-empty."""
     kalman_on: bool
 
 
@@ -83,21 +91,30 @@ def log_detection(run: RecordedRun, i: int, params: Params) -> Detection:
 
 
 def replay(run: RecordedRun, params: Params, *, kalman: Optional[bool] = None, from_log: bool = False) -> Replay:
-    """Step a fresh ``Follower`` through every frame of ``run``, at the logged times."""
-    follower = Follower(params, kalman=kalman, keep_mask=not from_log)
+    """Step a fresh ``Follower`` through every frame of ``run``, at the logged times.
+
+    Frames and recorded masks are read one at a time, and the masks compared as they come,
+    so memory does not grow with the frames (only with the telemetry rows).
+    """
     if not from_log and run.camera is None:
         raise ValueError(f"{run.path}: no frames.npz to detect in (use --from-log)")
+    compare_masks = not from_log and run.mask is not None
+    follower = Follower(params, kalman=kalman, keep_mask=compare_masks)
     records: list[TelemetryRecord] = []
-    masks = []
+    ious, either = [], []
     for i, t_s in enumerate(run.log["t_s"]):
         if from_log:
             cmd = follower.step_detection(log_detection(run, i, params), float(t_s))
         else:
             cmd = follower.step(run.camera[i], float(t_s))
-            masks.append(cmd.detection.mask)
+        if compare_masks:
+            ours, theirs = cmd.detection.mask, run.mask[i]
+            ious.append(_iou(ours, theirs))
+            either.append(bool(ours.any() or theirs.any()))
         records.append(cmd.record)
     return Replay(run, records_to_columns(records), records,
-                  np.array(masks) if masks else None, follower.kalman_on)
+                  np.array(ious) if compare_masks else None, np.array(either, bool) if compare_masks else None,
+                  follower.kalman_on)
 
 
 def _iou(a: np.ndarray, b: np.ndarray) -> float:
@@ -120,11 +137,9 @@ def compare(rp: Replay) -> Comparison:
     agree = log["visible"] == ours["visible"]
     both = log["visible"] & ours["visible"]
     iou_all = iou_either = None
-    if rp.masks is not None and rp.run.mask is not None:
-        ious = np.array([_iou(a, b) for a, b in zip(rp.masks, rp.run.mask)])
-        either = np.array([a.any() or b.any() for a, b in zip(rp.masks, rp.run.mask)])
-        iou_all = float(np.median(ious))
-        iou_either = float(np.median(ious[either])) if either.any() else None
+    if rp.mask_iou is not None and len(rp.mask_iou):
+        iou_all = float(np.median(rp.mask_iou))
+        iou_either = float(np.median(rp.mask_iou[rp.mask_either])) if rp.mask_either.any() else None
     diffs = []
     for column in COMPARED_COLUMNS:
         if column not in log:
@@ -153,19 +168,34 @@ def format_comparison(c: Comparison) -> str:
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m controller.replay", description=__doc__.split("\n\n")[0])
     ap.add_argument("run_dir", help="folder with frames.npz and telemetry.csv")
-    ap.add_argument("--preset", default="flown2019", help="parameter preset (paper, flown2019); default flown2019")
-    ap.add_argument("--params", help="TOML params file (overrides --preset)")
+    ap.add_argument("--preset", help=f"parameter preset (paper, flown2019); default: the run's own {PARAMS_NAME}, "
+                                     f"else {DEFAULT_PRESET}")
+    ap.add_argument("--params", help=f"TOML params file (replaces --preset and the run's {PARAMS_NAME})")
     ap.add_argument("--no-kalman", action="store_true", help="replay with the filter off")
     ap.add_argument("--from-log", action="store_true", help="feed the logged measurements instead of detecting")
     ap.add_argument("--out", help="write the replayed telemetry CSV here")
     return ap
 
 
+def choose_params(run_dir: Path, params_file: Optional[str], preset_name: Optional[str]) -> tuple[Params, str]:
+    """The params of a replay and where they come from: ``--params``, ``--preset``, the run's own
+    ``params.toml``, or ``DEFAULT_PRESET``."""
+    if params_file:
+        return load_params(params_file), f"params: {params_file} (--params)"
+    if preset_name:
+        return preset(preset_name), f"params: preset {preset_name} (--preset)"
+    recorded = run_dir / PARAMS_NAME
+    if recorded.exists():
+        return load_params(recorded), f"params: {recorded} (recorded with the run)"
+    return (preset(DEFAULT_PRESET),
+            f"params: preset {DEFAULT_PRESET} (assumed: the folder has no {PARAMS_NAME}; give --preset or --params)")
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        params = load_params(args.params) if args.params else preset(args.preset)
         run = load_run(args.run_dir)
+        params, source_of_params = choose_params(run.path, args.params, args.preset)
         rp = replay(run, params, kalman=False if args.no_kalman else None, from_log=args.from_log)
     except ValueError as err:
         print(f"replay: {err}", file=sys.stderr)
@@ -177,6 +207,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 writer.write(record)
     source = "logged measurements" if args.from_log else "detection on frames.npz"
     print(f"replay of {run.path} ({source}, filter {'on' if rp.kalman_on else 'off'})")
+    print(source_of_params)
     print(format_comparison(compare(rp)))
     return 0
 

@@ -135,42 +135,65 @@ class TelemetryWriter:
         self.close()
 
 
-class _BadCell(ValueError):
-    """A cell that does not fit its column; ``row`` is its index among the cells."""
-
-    def __init__(self, row: int, message: str) -> None:
-        super().__init__(message)
-        self.row = row
+def _text(cell: str) -> str:
+    if "\0" in cell:
+        raise ValueError("NUL byte in text")
+    return cell
 
 
-def _number(cell: str, row: int) -> float:
+def _flag(cell: str) -> bool:
+    flag = _BOOL_WORDS.get(cell.strip().lower())
+    if flag is None:
+        raise ValueError(f"{cell[:40]!r} is not a boolean (1/0 or true/false)")
+    return flag
+
+
+def _number(cell: str) -> float:
     try:
         return float(cell)
     except ValueError:
-        raise _BadCell(row, f"{cell[:40]!r} is not a number") from None
+        raise ValueError(f"{cell[:40]!r} is not a number") from None
 
 
-def _column_array(name: str, cells: Sequence[str]) -> np.ndarray:
-    """The cells of one column as an array of the column's kind; ``_BadCell`` on a cell that does not fit."""
+def _whole(cell: str) -> int:
+    value = _number(cell)
+    if not (value.is_integer() and abs(value) <= 2**53):
+        raise ValueError(f"{cell[:40]!r} is not a whole number")
+    return int(value)
+
+
+_PARSERS = {"str": (_text, object), "bool": (_flag, bool), "int": (_whole, np.int64), "float": (_number, np.float64)}
+"""Column kind -> (cell parser raising ``ValueError`` with the reason, array dtype)."""
+
+
+def _kind(name: str, first_cell: str) -> str:
+    """The record's type of a column; outside the record, bool if its first cell is true/false, else float."""
     kind = _KINDS.get(name)
-    if kind == "str":
-        for row, cell in enumerate(cells):
-            if "\0" in cell:
-                raise _BadCell(row, "NUL byte in text")
-        return np.array(cells, dtype=object)
-    if kind == "bool" or (kind is None and cells and cells[0].strip().lower() in ("true", "false")):
-        flags = [_BOOL_WORDS.get(c.strip().lower()) for c in cells]
-        bad = next((row for row, flag in enumerate(flags) if flag is None), None)
-        if bad is not None:
-            raise _BadCell(bad, f"{cells[bad][:40]!r} is not a boolean (1/0 or true/false)")
-        return np.array(flags, dtype=bool)
-    values = [_number(c, row) for row, c in enumerate(cells)]
-    if kind == "int":
-        bad = next((row for row, v in enumerate(values) if not (v.is_integer() and abs(v) <= 2**53)), None)
-        if bad is not None:
-            raise _BadCell(bad, f"{cells[bad][:40]!r} is not a whole number")
-        return np.array(values, dtype=np.float64).astype(np.int64)
-    return np.array(values, dtype=np.float64)
+    if kind is None:
+        return "bool" if first_cell.strip().lower() in ("true", "false") else "float"
+    return kind if kind in _PARSERS else "float"
+
+
+def _parse(lines: Iterable[str], source: str) -> dict[str, np.ndarray]:
+    """Columns of CSV lines, converted cell by cell as they are read (no copy of the text is kept)."""
+    reader = csv.reader(lines)
+    header = next(reader, None)
+    if header is None:
+        raise ValueError(f"{source}: empty telemetry file: no header")
+    kinds: Optional[list[str]] = None
+    values: list[list[Any]] = [[] for _ in header]
+    for row in reader:
+        if len(row) != len(header):
+            raise ValueError(f"{source}:{reader.line_num}: {len(row)} cells, header has {len(header)}")
+        if kinds is None:
+            kinds = [_kind(name, cell) for name, cell in zip(header, row)]
+        for j, cell in enumerate(row):
+            try:
+                values[j].append(_PARSERS[kinds[j]][0](cell))
+            except ValueError as err:
+                raise ValueError(f"{source}:{reader.line_num}: column {header[j]!r}: {err}") from None
+    kinds = kinds or [_kind(name, "") for name in header]
+    return {name: np.array(column, dtype=_PARSERS[kind][1]) for name, kind, column in zip(header, kinds, values)}
 
 
 def read_telemetry(path: str | Path) -> dict[str, np.ndarray]:
@@ -181,40 +204,23 @@ def read_telemetry(path: str | Path) -> dict[str, np.ndarray]:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, encoding="utf-8", newline="") as f:
+            return _parse(f, str(path))
     except UnicodeDecodeError:
         raise ValueError(f"{path}: not UTF-8 text; expected a telemetry CSV") from None
-    return parse_telemetry(text, str(path))
 
 
 def parse_telemetry(text: str, source: str = "telemetry") -> dict[str, np.ndarray]:
-    """Columns of telemetry CSV text; ``ValueError`` ``source:line: ...`` on a ragged row or a bad cell.
-
-    Text columns are only the record's ``str`` fields (``TEXT_COLUMNS``); a cell of any
-    other column that is not a number (or a boolean, in a boolean column) is refused,
-    NUL bytes included.
-    """
-    reader = csv.reader(io.StringIO(text))
-    header = next(reader, None)
-    if header is None:
-        raise ValueError(f"{source}: empty telemetry file: no header")
-    body, lines = [], []
-    for row in reader:
-        if len(row) != len(header):
-            raise ValueError(f"{source}:{reader.line_num}: {len(row)} cells, header has {len(header)}")
-        body.append(row)
-        lines.append(reader.line_num)
-    columns = {}
-    for j, name in enumerate(header):
-        try:
-            columns[name] = _column_array(name, [row[j] for row in body])
-        except _BadCell as bad:
-            raise ValueError(f"{source}:{lines[bad.row]}: column {name!r}: {bad}") from None
-    return columns
+    """Columns of telemetry CSV text, checked as ``read_telemetry`` checks a file (``source`` names it)."""
+    return _parse(io.StringIO(text, newline=""), source)
 
 
 def records_to_columns(records: Iterable[TelemetryRecord]) -> dict[str, np.ndarray]:
     """The same columns as ``read_telemetry`` gives, from records in memory."""
     records = list(records)
-    return {name: _column_array(name, [format_value(getattr(r, name)) for r in records]) for name in COLUMNS}
+    columns = {}
+    for name in COLUMNS:
+        parse, dtype = _PARSERS[_kind(name, "")]
+        columns[name] = np.array([parse(format_value(getattr(r, name))) for r in records], dtype=dtype)
+    return columns
 

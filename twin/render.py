@@ -11,12 +11,12 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping, Optional
+from typing import Mapping, Optional, Sequence
 
 import mujoco
 import numpy as np
 
-from controller.telemetry import read_telemetry
+from controller.runlog import CSV_NAME, NPZ_NAME, load_run
 from twin.camera import make_renderer
 from twin.sim import Pose2D, TwinPhysics
 from twin.video import RunVideo, text_lines
@@ -36,28 +36,35 @@ class RunFrames:
     """A finished run: its telemetry columns and onboard frames with masks."""
 
     columns: Columns
-    camera: np.ndarray
-    masks: np.ndarray
+    camera: Sequence[np.ndarray]
+    """(N, H, W, 3) uint8 frames: an array, or a run folder's ``FrameStack`` read frame by frame."""
+    masks: Sequence[np.ndarray]
+    """(N, H, W) bool target masks, likewise."""
     camera_hz: float
     ball: str = "yellow"
 
 
 def load_run_frames(run_dir: str | Path) -> RunFrames:
-    """Read ``telemetry.csv``, ``frames.npz`` and ``summary.json`` of a ``twin run`` folder."""
+    """A ``twin run`` folder through ``controller.runlog.load_run``, with ``summary.json``'s camera rate and ball."""
     run_dir = Path(run_dir)
-    for name in ("telemetry.csv", "frames.npz", "summary.json"):
+    for name in (CSV_NAME, NPZ_NAME, "summary.json"):
         if not (run_dir / name).is_file():
-            hint = " (run with --save-frames or --video)" if name == "frames.npz" else ""
+            hint = " (run with --save-frames or --video)" if name == NPZ_NAME else ""
             raise ValueError(f"{run_dir}: no {name}{hint}")
-    columns = read_telemetry(run_dir / "telemetry.csv")
-    if "follower_x_m" not in columns:
+    run = load_run(run_dir)
+    if "follower_x_m" not in run.log:
         raise ValueError(f"{run_dir}: telemetry.csv has no ground-truth poses; is it a twin run?")
-    summary = json.loads((run_dir / "summary.json").read_text())
-    with np.load(run_dir / "frames.npz") as npz:
-        camera, masks = npz["camera"], npz["mask"]
-    if len(camera) != len(columns["t_s"]):
-        raise ValueError(f"{run_dir}: {len(camera)} frames but {len(columns['t_s'])} telemetry rows")
-    return RunFrames(columns, camera, masks, float(summary["camera_hz"]), summary.get("ball", "yellow"))
+    if run.mask is None:
+        raise ValueError(f"{run_dir / NPZ_NAME}: no 'mask' array; the video shows the target masks")
+    summary_path = run_dir / "summary.json"
+    try:
+        summary = json.loads(summary_path.read_text(encoding="utf-8"))
+        camera_hz, ball = float(summary["camera_hz"]), summary.get("ball", "yellow")
+    except (ValueError, KeyError, TypeError, AttributeError) as err:
+        raise ValueError(f"{summary_path}: unreadable ({type(err).__name__}: {err})") from None
+    if not (math.isfinite(camera_hz) and camera_hz > 0):
+        raise ValueError(f"{summary_path}: camera_hz must be a positive rate, got {camera_hz!r}")
+    return RunFrames(run.log, run.camera, run.mask, camera_hz, ball)
 
 
 class OverheadCamera:

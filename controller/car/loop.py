@@ -91,7 +91,7 @@ class Car:
         follower = self.make_follower()
         recorder = None
         if self.log_dir is not None:
-            recorder = RunRecorder(new_run_dir(self.log_dir), save_frames=self.save_frames)
+            recorder = RunRecorder(new_run_dir(self.log_dir), save_frames=self.save_frames, params=follower.params)
             self.run_dirs.append(recorder.run_dir)
             log.info("logging to %s", recorder.run_dir)
         self._stop.clear()

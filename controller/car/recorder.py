@@ -1,29 +1,37 @@
-"""A drive's run folder: ``telemetry.csv`` and, optionally, the frames, as ``controller.replay`` reads them.
+"""A drive's run folder: ``telemetry.csv``, ``params.toml`` and, optionally, the frames, as ``controller.replay`` reads them.
 
 Crash safety: the CSV is flushed every row (``TelemetryWriter``). Frames are appended
 raw to ``frames.u8`` (their shape in ``frames.json``) and flushed *before* their row, so
 the file always holds at least as many whole frames as the CSV has rows. ``close``
-assembles ``frames.npz`` (``camera`` (N, H, W, 3) uint8, ``frame`` (N,) int, aligned
-with the CSV) and removes the raw file; after a crash ``assemble_frames`` (the
-``follower-car recover DIR`` command) does the same from what reached the disk, so a
-crash loses at most the frame in flight. Flushing hands the data to the kernel, which
-survives the process dying; a power cut can still lose what the kernel had not yet
-written (a few seconds on ext4).
+assembles ``frames.npz`` (``controller.runlog.write_frames``: ``camera`` (N, H, W, 3)
+uint8, ``frame`` (N,) int, aligned with the CSV) and removes the raw file; after a crash
+``assemble_frames`` (the ``follower-car recover DIR`` command) does the same from what
+reached the disk, so a crash loses at most the frame in flight. Flushing hands the data
+to the kernel, which survives the process dying; a power cut can still lose what the
+kernel had not yet written (a few seconds on ext4).
+
+Recovery never deletes raw data it cannot turn into ``frames.npz`` (a missing or broken
+``frames.json``, a telemetry file it cannot read): it says what is wrong and leaves the
+files. It touches only regular files: a symlink, FIFO or device under one of the run
+folder's names is refused, never followed.
 """
 from __future__ import annotations
 
 import json
 import logging
 import os
+import stat
 import time
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
+from controller.params import Params, save_params
+from controller.runlog import CSV_NAME, MAX_FRAME_SIDE_PX, NPZ_NAME, PARAMS_NAME, write_frames
 from controller.telemetry import TelemetryRecord, TelemetryWriter, parse_telemetry
 
-RAW_NAME, SHAPE_NAME, NPZ_NAME, CSV_NAME = "frames.u8", "frames.json", "frames.npz", "telemetry.csv"
+RAW_NAME, SHAPE_NAME = "frames.u8", "frames.json"
 
 log = logging.getLogger("controller.car")
 
@@ -45,8 +53,11 @@ def new_run_dir(template: str | Path, now: Optional[time.struct_time] = None) ->
 class RunRecorder:
     """Writes one drive (one start of the controller) into ``run_dir``."""
 
-    def __init__(self, run_dir: str | Path, *, save_frames: bool) -> None:
+    def __init__(self, run_dir: str | Path, *, save_frames: bool, params: Optional[Params] = None) -> None:
+        """``params``: the follower's effective params, written to ``params.toml`` for replay."""
         self.run_dir = Path(run_dir)
+        if params is not None:
+            save_params(params, self.run_dir / PARAMS_NAME)
         self._telemetry = TelemetryWriter(self.run_dir / CSV_NAME)
         self._raw = open(self.run_dir / RAW_NAME, "wb") if save_frames else None
         self._shape: Optional[tuple[int, ...]] = None
@@ -64,52 +75,101 @@ class RunRecorder:
         self._telemetry.write(record)
 
     def close(self) -> None:
-        """Close the CSV and assemble ``frames.npz``."""
+        """Close the CSV and assemble ``frames.npz`` (a drive without frames leaves no frame files)."""
         self._telemetry.close()
         if self._raw is not None and not self._raw.closed:
             self._raw.close()
-            assemble_frames(self.run_dir)
+            if self._shape is None:
+                (self.run_dir / RAW_NAME).unlink()  # empty: no frame was written
+            else:
+                assemble_frames(self.run_dir)
+
+
+def _open_regular(path: Path, flags: int) -> int:
+    """A descriptor of ``path`` opened without following a symlink; ``ValueError`` unless it is a regular file."""
+    try:
+        fd = os.open(path, flags | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError as err:
+        if os.path.islink(path):
+            raise ValueError(f"{path}: a symlink; a run folder holds only regular files, refusing to follow it") from None
+        raise ValueError(f"{path}: cannot open ({err.strerror})") from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise ValueError(f"{path}: not a regular file; refusing to touch it")
+    return fd
+
+
+def _check_regular(run_dir: Path, names: tuple[str, ...]) -> None:
+    """``ValueError`` when one of ``names`` exists in ``run_dir`` as anything but a regular file."""
+    for name in names:
+        path = run_dir / name
+        if os.path.lexists(path) and not stat.S_ISREG(os.lstat(path).st_mode):
+            kind = "a symlink" if path.is_symlink() else "not a regular file"
+            raise ValueError(f"{path}: {kind}; a run folder holds only regular files, refusing to touch it")
+
+
+def _frame_shape(shape_path: Path) -> tuple[int, int, int]:
+    """The (H, W, 3) of ``frames.json``; ``ValueError`` naming the file when it is not one."""
+    with os.fdopen(_open_regular(shape_path, os.O_RDONLY), encoding="utf-8") as f:
+        try:
+            shape = json.load(f)["shape"]
+        except (ValueError, KeyError, TypeError) as err:
+            raise ValueError(f"{shape_path}: not a frames.json ({type(err).__name__}: {err}); "
+                             f"expected {{\"shape\": [H, W, 3]}}") from None
+    if (not isinstance(shape, list) or len(shape) != 3 or shape[2] != 3
+            or not all(type(side) is int and 1 <= side <= MAX_FRAME_SIDE_PX for side in shape)):
+        raise ValueError(f"{shape_path}: shape must be [H, W, 3] with 1 <= H, W <= {MAX_FRAME_SIDE_PX}, got {shape!r}")
+    return tuple(shape)
 
 
 def _complete_rows(csv_path: Path) -> dict[str, np.ndarray]:
     """The telemetry columns; a last line cut short by a crash is removed from the file."""
-    text = csv_path.read_text(encoding="utf-8")
-    complete = text[: text.rfind("\n") + 1]
-    if complete != text:
-        log.warning("%s: dropping a last line cut short: %r", csv_path, text[len(complete):])
-        with open(csv_path, "r+", encoding="utf-8") as f:
+    with os.fdopen(_open_regular(csv_path, os.O_RDWR), "r+", encoding="utf-8", newline="") as f:
+        try:
+            text = f.read()
+        except UnicodeDecodeError:
+            raise ValueError(f"{csv_path}: not UTF-8 text; expected a telemetry CSV") from None
+        complete = text[: text.rfind("\n") + 1]
+        columns = parse_telemetry(complete, str(csv_path))
+        if "frame" not in columns:
+            raise ValueError(f"{csv_path}: no 'frame' column; is it this project's telemetry?")
+        if complete != text:
+            log.warning("%s: dropping a last line cut short: %r", csv_path, text[len(complete):][:200])
             f.truncate(len(complete.encode("utf-8")))
-    return parse_telemetry(complete)
+    return columns
 
 
 def assemble_frames(run_dir: str | Path) -> int:
     """Turn ``frames.u8`` into ``frames.npz`` aligned with ``telemetry.csv``; the number of frames.
 
-    A partial frame at the end of the raw file, or a partial last line of the CSV, is dropped.
-
-    Raises ``ValueError`` when ``run_dir`` holds no raw frames.
+    A partial frame at the end of the raw file, a whole frame without its row, and a partial
+    last line of the CSV are dropped. Anything else wrong raises ``ValueError`` and leaves
+    every file as it was: no raw frames, an empty raw file, a missing or broken
+    ``frames.json``, an unreadable CSV, or a name that is not a regular file.
     """
     run_dir = Path(run_dir)
     raw_path, shape_path = run_dir / RAW_NAME, run_dir / SHAPE_NAME
-    if not raw_path.is_file():
+    _check_regular(run_dir, (RAW_NAME, SHAPE_NAME, CSV_NAME, NPZ_NAME, NPZ_NAME + ".part"))
+    if not raw_path.exists():
         raise ValueError(f"{run_dir}: no {RAW_NAME} to assemble")
+    raw_bytes = raw_path.stat().st_size
+    if not shape_path.exists():
+        what = "is empty: no frame was recorded" if raw_bytes == 0 else (
+            f"holds {raw_bytes} bytes but {SHAPE_NAME} (the frames' shape) is missing, so they cannot "
+            "be cut into frames")
+        raise ValueError(f"{raw_path}: {what}; the files are left as they are")
+    shape = _frame_shape(shape_path)
     frame_col = _complete_rows(run_dir / CSV_NAME)["frame"]
-    if not shape_path.is_file():
-        raw_path.unlink()
-        return 0
-    shape = tuple(json.loads(shape_path.read_text(encoding="utf-8"))["shape"])
-    n_raw = raw_path.stat().st_size // int(np.prod(shape))
+    n_raw = raw_bytes // int(np.prod(shape))
     n = min(n_raw, len(frame_col))
     if n < len(frame_col):
         log.warning("%s: %d telemetry rows but only %d whole frames; frames.npz has %d",
                     run_dir, len(frame_col), n_raw, n)
-    camera = (np.memmap(raw_path, dtype=np.uint8, mode="r", shape=(n, *shape)) if n
-              else np.zeros((0, *shape), np.uint8))
-    part = run_dir / (NPZ_NAME + ".part")
-    with open(part, "wb") as f:
-        np.savez(f, camera=camera, frame=frame_col[:n])
-    del camera
-    os.replace(part, run_dir / NPZ_NAME)
+    with os.fdopen(_open_regular(raw_path, os.O_RDONLY), "rb") as raw:
+        camera = (np.memmap(raw, dtype=np.uint8, mode="r", shape=(n, *shape)) if n
+                  else np.zeros((0, *shape), np.uint8))
+        write_frames(run_dir / NPZ_NAME, camera, frame_col[:n])
+        del camera
     raw_path.unlink()
     shape_path.unlink()
     return n
