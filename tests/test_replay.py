@@ -1,4 +1,5 @@
 """controller/replay.py on the two runs recorded on the real 2019 car, with the flown2019 preset."""
+import shutil
 import subprocess
 import sys
 
@@ -92,3 +93,93 @@ def test_cli_refuses_a_folder_that_is_not_a_run(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "controller.replay", str(tmp_path)], cwd=REPO,
                           capture_output=True, text=True)
     assert proc.returncode == 2 and "no telemetry.csv" in proc.stderr and "Traceback" not in proc.stderr
+
+
+# ---------------------------------------------------------------- memory: frames are streamed
+
+LONG_RUN_FRAMES = 20_000
+"""22 min at 15 Hz: 288 MB of 80x60 frames and 96 MB of masks if they were held in memory."""
+PEAK_RSS_LIMIT_MB = 200
+"""A Pi Zero has 512 MB; the interpreter with numpy and filterpy (which imports scipy) takes about 110 MB."""
+
+
+@pytest.fixture(scope="module")
+def long_run(tmp_path_factory):
+    """A twin-style run folder of 20,000 frames (deflate-compressed): the ball still, mid-image."""
+    import dataclasses
+
+    from controller.follower import Follower
+    from controller.telemetry import TelemetryWriter
+
+    out = tmp_path_factory.mktemp("long")
+    frame = np.zeros((60, 80, 3), np.uint8)
+    frame[25:32, 35:42] = (250, 240, 10)
+    cmd = Follower(FLOWN, keep_mask=True).step(frame, 0.0)
+    with TelemetryWriter(out / "telemetry.csv", flush_every_row=False) as w:
+        for i in range(LONG_RUN_FRAMES):
+            w.write(dataclasses.replace(cmd.record, t_s=i / 15, frame=i))
+    n = LONG_RUN_FRAMES  # broadcast views: written in chunks, never 288 MB in this process
+    np.savez_compressed(out / "frames.npz", camera=np.broadcast_to(frame, (n, 60, 80, 3)),
+                        mask=np.broadcast_to(cmd.detection.mask, (n, 60, 80)), frame=np.arange(n))
+    return out
+
+
+def _peak_rss_mb(argv):
+    """Run ``argv``; its stdout and its own peak resident memory (MB, from wait4's rusage)."""
+    import os
+
+    proc = subprocess.Popen(argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    out = proc.stdout.read()
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    assert proc.returncode == 0, out
+    return out, usage.ru_maxrss / 1024
+
+
+@pytest.mark.parametrize("from_log", [False, True], ids=["detect", "from-log"])
+def test_20000_frames_replay_in_under_200_mb(long_run, from_log):
+    out, peak_mb = _peak_rss_mb([sys.executable, "-m", "controller.replay", str(long_run)]
+                                + (["--from-log"] if from_log else []))
+    assert f"frames: {LONG_RUN_FRAMES}" in out and "visibility agreement: 100.0 %" in out
+    if not from_log:  # every frame was detected and its mask compared with the recorded one
+        assert "mask IoU median: 1.000" in out
+    assert peak_mb < PEAK_RSS_LIMIT_MB, f"peak RSS {peak_mb:.0f} MB"
+
+
+# ---------------------------------------------------------------- which params
+
+def test_replay_uses_the_runs_own_params_and_says_so(real_runs, tmp_path, capsys):
+    from controller.params import save_params
+    from controller.replay import main
+
+    run = tmp_path / "run"
+    shutil.copytree(real_runs / "leftTurnKalman", run)
+    assert main([str(run), "--from-log"]) == 0
+    assumed = capsys.readouterr().out
+    assert "params: preset flown2019 (assumed: the folder has no params.toml; give --preset or --params)" in assumed
+    save_params(preset("paper"), run / "params.toml")   # the run says it flew with paper
+    assert main([str(run), "--from-log"]) == 0
+    recorded = capsys.readouterr().out
+    assert f"params: {run / 'params.toml'} (recorded with the run)" in recorded
+    assert main([str(run), "--from-log", "--preset", "paper"]) == 0
+    explicit = capsys.readouterr().out
+    assert "params: preset paper (--preset)" in explicit
+    # paper's duties are far from the 2019 car's log, flown2019's are not: the file was used
+    assert _max_duty_diff(recorded) == _max_duty_diff(explicit) > 0.1 > _max_duty_diff(assumed)
+    assert main([str(run), "--from-log", "--preset", "flown2019"]) == 0
+    assert _max_duty_diff(capsys.readouterr().out) == _max_duty_diff(assumed)
+
+
+def _max_duty_diff(report: str) -> float:
+    row = next(line for line in report.splitlines() if line.startswith("duty_left"))
+    return float(row.split()[2])
+
+
+def test_a_broken_recorded_params_file_is_named(real_runs, tmp_path, capsys):
+    from controller.replay import main
+
+    run = shutil.copytree(real_runs / "leftTurnKalman", tmp_path / "run")
+    (run / "params.toml").write_text("[steering]\nsteer_gain = 'fast'\n")
+    assert main([str(run), "--from-log"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"replay: {run / 'params.toml'}") and len(err.splitlines()) == 1
