@@ -7,7 +7,8 @@ import pytest
 from controller.telemetry import read_telemetry
 from twin.cli import main
 from tests.videos import read_video
-from twin.render import frame_rates_hz, _pose
+from controller.runlog import load_run
+from twin.render import frame_rates_hz, load_run_frames, _pose
 
 
 @pytest.fixture(scope="module")
@@ -45,6 +46,25 @@ def test_render_at_a_higher_overhead_rate(circle_run, tmp_path):
 def test_render_needs_the_frames(tmp_path, capsys):
     assert main(["render", str(tmp_path)]) == 2
     assert "no telemetry.csv" in capsys.readouterr().err
+
+
+def test_render_reads_the_folder_through_runlog_and_refuses_what_it_refuses(circle_run, tmp_path, capsys):
+    import shutil
+
+    folder = shutil.copytree(circle_run, tmp_path / "run")
+    frames = load_run_frames(folder)
+    assert np.array_equal(frames.camera[3], load_run(folder).camera[3]) and frames.camera_hz == 12.0
+    with np.load(folder / "frames.npz") as npz:
+        camera, mask, frame = npz["camera"], npz["mask"], npz["frame"]
+    np.savez_compressed(folder / "frames.npz", camera=camera, mask=mask[:-1], frame=frame)  # one mask short
+    assert main(["render", str(folder), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert f"{folder / 'frames.npz'}: 'mask' must be (N, H, W) = {mask.shape} bool like the camera" in err
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    np.savez_compressed(folder / "frames.npz", camera=camera, mask=mask, frame=frame)
+    (folder / "summary.json").write_text('{"camera_hz": "fast"}')
+    assert main(["render", str(folder), "--quiet"]) == 2
+    assert f"{folder / 'summary.json'}: unreadable (ValueError" in capsys.readouterr().err
 
 
 def test_pose_interpolation_takes_the_short_way_round():
