@@ -135,6 +135,8 @@ class FrameStack:
             self._zip.close()
         self._zip = self._stream = None
 
+    __del__ = close
+
 
 def _member(npz_path: Path, archive: zipfile.ZipFile, name: str) -> Optional[FrameStack]:
     """The array ``name`` of an open npz, its header checked against the member's real size; None if absent."""
@@ -218,8 +220,8 @@ def open_frames(npz_path: str | Path, n_rows: int) -> Frames:
 
 
 def write_frames(npz_path: str | Path, camera: np.ndarray, frame: np.ndarray,
-                 mask: Optional[np.ndarray] = None) -> None:
-    """Write ``frames.npz`` (stored, not compressed) through ``NAME.part`` and a rename.
+                 mask: Optional[np.ndarray] = None, *, compressed: bool = False) -> None:
+    """Write ``frames.npz`` (stored, or deflate-compressed) through ``NAME.part`` and a rename.
 
     ``camera`` may be a memory map: it is written in chunks. The ``.part`` file is
     created new (``O_EXCL | O_NOFOLLOW``), so a link planted under that name is refused,
@@ -235,7 +237,7 @@ def write_frames(npz_path: str | Path, camera: np.ndarray, frame: np.ndarray,
     fd = os.open(part, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
     arrays = {"camera": camera, "frame": frame, **({} if mask is None else {"mask": mask})}
     with os.fdopen(fd, "wb") as f:
-        np.savez(f, **arrays)
+        (np.savez_compressed if compressed else np.savez)(f, **arrays)
     os.replace(part, npz_path)
 
 

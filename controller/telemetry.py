@@ -177,6 +177,13 @@ def _kind(name: str, first_cell: str) -> str:
 def _parse(lines: Iterable[str], source: str) -> dict[str, np.ndarray]:
     """Columns of CSV lines, converted cell by cell as they are read (no copy of the text is kept)."""
     reader = csv.reader(lines)
+    try:
+        return _parse_rows(reader, source)
+    except csv.Error as err:  # a cell longer than csv.field_size_limit(), a stray quote
+        raise ValueError(f"{source}:{reader.line_num}: {err}") from None
+
+
+def _parse_rows(reader: Any, source: str) -> dict[str, np.ndarray]:
     header = next(reader, None)
     if header is None:
         raise ValueError(f"{source}: empty telemetry file: no header")

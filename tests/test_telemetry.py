@@ -114,3 +114,9 @@ def test_columns_outside_the_record_are_numbers_or_booleans():
     assert cols["speed"].dtype == np.float64 and np.isinf(cols["speed"][0]) and np.isnan(cols["speed"][1])
     with pytest.raises(ValueError, match=r"^telemetry:3: column 'leader_visible': '1.5' is not a boolean"):
         parse_telemetry("time_s,leader_visible\n0.1,True\n0.2,1.5\n")
+
+
+def test_a_cell_longer_than_the_csv_limit_is_refused_in_one_line(tmp_path):
+    path = _one_row(tmp_path, {"duty_left": "9" * 200_000})
+    with pytest.raises(ValueError, match=rf"^{path}:3: field larger than field limit"):
+        read_telemetry(path)

@@ -124,18 +124,22 @@ def _frame_shape(shape_path: Path) -> tuple[int, int, int]:
 
 def _complete_rows(csv_path: Path) -> dict[str, np.ndarray]:
     """The telemetry columns; a last line cut short by a crash is removed from the file."""
-    with os.fdopen(_open_regular(csv_path, os.O_RDWR), "r+", encoding="utf-8", newline="") as f:
+    with os.fdopen(_open_regular(csv_path, os.O_RDONLY), encoding="utf-8", newline="") as f:
         try:
             text = f.read()
         except UnicodeDecodeError:
             raise ValueError(f"{csv_path}: not UTF-8 text; expected a telemetry CSV") from None
-        complete = text[: text.rfind("\n") + 1]
-        columns = parse_telemetry(complete, str(csv_path))
-        if "frame" not in columns:
-            raise ValueError(f"{csv_path}: no 'frame' column; is it this project's telemetry?")
-        if complete != text:
-            log.warning("%s: dropping a last line cut short: %r", csv_path, text[len(complete):][:200])
-            f.truncate(len(complete.encode("utf-8")))
+    complete = text[: text.rfind("\n") + 1]
+    columns = parse_telemetry(complete, str(csv_path))
+    if "frame" not in columns:
+        raise ValueError(f"{csv_path}: no 'frame' column; is it this project's telemetry?")
+    if complete != text:
+        log.warning("%s: dropping a last line cut short: %r", csv_path, text[len(complete):][:200])
+        fd = _open_regular(csv_path, os.O_WRONLY)
+        try:
+            os.ftruncate(fd, len(complete.encode("utf-8")))
+        finally:
+            os.close(fd)
     return columns
 
 
