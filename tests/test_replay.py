@@ -124,16 +124,21 @@ def long_run(tmp_path_factory):
     return out
 
 
-def _peak_rss_mb(argv):
-    """Run ``argv``; its stdout and its own peak resident memory (MB, from wait4's rusage)."""
-    import os
+MEASURE_PEAK_RSS = """
+import resource, subprocess, sys
+code = subprocess.run(sys.argv[1:]).returncode
+print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, file=sys.stderr)
+sys.exit(code)
+"""
+"""Runs its arguments and prints their peak RSS (KiB). A small process of its own starts them: a
+child's ru_maxrss counts the process it was forked from (here pytest, hundreds of MB with MuJoCo)."""
 
-    proc = subprocess.Popen(argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    out = proc.stdout.read()
-    _, status, usage = os.wait4(proc.pid, 0)
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    assert proc.returncode == 0, out
-    return out, usage.ru_maxrss / 1024
+
+def _peak_rss_mb(argv):
+    """Run ``argv``; its stdout and its own peak resident memory (MB)."""
+    proc = subprocess.run([sys.executable, "-c", MEASURE_PEAK_RSS, *argv], cwd=REPO, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return proc.stdout, int(proc.stderr.splitlines()[-1]) / 1024
 
 
 @pytest.mark.parametrize("from_log", [False, True], ids=["detect", "from-log"])
