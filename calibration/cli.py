@@ -223,3 +223,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
                            "motion model is added back when its filter applied it (and that --out extends)")
     mot.add_argument("--out", type=Path, help="write a params file with the fitted motion constants")
     mot.set_defaults(handler=_motion_fit)
+
+    from calibration.replay_cli import add_replay_duties
+
+    add_replay_duties(subparsers)
