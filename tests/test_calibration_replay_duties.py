@@ -1,0 +1,96 @@
+"""calibration/replay_duties.py and `twin replay-duties`: logged duties on the twin, both cameras' yaw rates."""
+import csv
+import shutil
+
+import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
+import numpy as np
+import pytest
+
+from calibration.replay_duties import BIN_COLUMNS, FRAME_COLUMNS, START, drive_logged_duties, replay_run
+from controller.telemetry import read_telemetry
+from twin.camera import CameraConfig
+from twin.cli import main
+
+
+def _cut_2019_run(real_runs, tmp_path, first: int, last: int):
+    """Rows ``first``..``last`` of leftTurnKalman as their own run folder (times from 0 again)."""
+    source = real_runs / "leftTurnKalman"
+    out = tmp_path / "cut"
+    out.mkdir()
+    with open(source / "telemetry.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1 + first:2 + last]
+    t0 = float(body[0][header.index("time_s")]) - 0.1
+    for row in body:
+        row[header.index("time_s")] = f"{float(row[header.index('time_s')]) - t0:.2f}"
+    with open(out / "telemetry.csv", "w", newline="") as f:
+        csv.writer(f, lineterminator="\n").writerows([header] + body)
+    with np.load(source / "frames.npz") as npz:
+        np.savez(out / "frames.npz", camera=npz["camera"][first:last + 1], mask=npz["mask"][first:last + 1],
+                 frame=npz["frame"][first:last + 1])
+    return out
+
+
+def test_replay_of_the_2019_pivot(real_runs, tmp_path, capsys):
+    """Frames 40-60 of leftTurnKalman (duties 0.26 / 1.0 held): the real frames read a pivot of 40-70 deg/s
+    (the shared README's phaseCorrelate: 44-53), the twin's true rate over the same windows its gyro's."""
+    run = _cut_2019_run(real_runs, tmp_path, 40, 60)
+    out = tmp_path / "out"
+    assert main(["replay-duties", str(run), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "21 frames replayed" in printed and "0.26    1.00" in printed
+    frames = read_telemetry(out / "replay.csv")
+    assert tuple(frames) == FRAME_COLUMNS and len(frames["t_s"]) == 21
+    assert np.array_equal(frames["frame"], np.arange(40, 61))
+    real = frames["real_yaw_rate_dps"]
+    assert np.isfinite(real).sum() >= 15 and 40.0 < np.nanmedian(real) < 70.0
+    steady = frames["t_s"] > 1.0  # the twin spun up from rest at the cut's start
+    assert np.nanmedian(frames["twin_true_yaw_rate_dps"][steady]) == pytest.approx(
+        np.median(frames["twin_gyro_dps"][steady]), rel=0.03)
+    table = read_telemetry(out / "by_duty.csv")
+    assert tuple(table) == BIN_COLUMNS
+    pivot = list(table["duty_left"]).index(0.3)
+    assert table["duty_right"][pivot] == 1.0 and table["duty_left_median"][pivot] == pytest.approx(0.2588, abs=1e-3)
+    assert table["real_frames"][pivot] <= 21 and table["judged"][pivot]
+    assert (out / "replay.png").stat().st_size > 10_000
+
+
+def test_replaying_a_twin_run_reproduces_its_frames(tmp_path):
+    """A run folder in this project's columns, made by the twin itself at the replay's start and seed:
+    the replay renders the same frames, so both odometries agree exactly and the RMS difference is 0."""
+    t_s = np.r_[0.1 * np.arange(1, 9), 0.8 + 0.12 * np.arange(1, 7)]
+    duty_left = np.where(t_s < 0.5, 1.0, 0.0)
+    duty_right = np.ones_like(t_s)
+    made = drive_logged_duties(t_s, duty_left, duty_right, camera=CameraConfig(), start=START, seed=3)
+    run = tmp_path / "twin_run"
+    run.mkdir()
+    with open(run / "telemetry.csv", "w", newline="") as f:
+        writer = csv.writer(f, lineterminator="\n")
+        writer.writerow(["t_s", "frame", "visible", "duty_left", "duty_right"])
+        writer.writerows([[repr(float(t)), i, 0, repr(float(dl)), repr(float(dr))] for i, (t, dl, dr) in
+                          enumerate(zip(t_s, duty_left, duty_right))])
+    np.savez(run / "frames.npz", camera=made.frames, mask=np.zeros(made.frames.shape[:3], bool),
+             frame=np.arange(len(t_s)))
+    replay = replay_run(run, seed=3)
+    cols = replay.columns
+    assert np.array_equal(cols["real_yaw_rate_dps"], cols["twin_yaw_rate_dps"], equal_nan=True)
+    assert np.array_equal(cols["twin_yaw_deg"], made.yaw_deg)
+    for row in replay.bins:
+        assert row["rms_twin_minus_real_dps"] == 0.0 or np.isnan(row["rms_twin_minus_real_dps"])
+    assert cols["twin_gyro_dps"][-1] > 100.0  # the spin the duties asked for
+
+
+def test_bad_run_folders_get_one_line(real_runs, tmp_path, capsys):
+    no_frames = tmp_path / "no_frames"
+    no_frames.mkdir()
+    shutil.copy(real_runs / "leftTurnKalman" / "telemetry.csv", no_frames)
+    assert main(["replay-duties", str(no_frames)]) == 2
+    err = capsys.readouterr().err
+    assert "no frames.npz" in err and len(err.strip().splitlines()) == 1
+    bad_duty = _cut_2019_run(real_runs, tmp_path, 0, 5)
+    text = (bad_duty / "telemetry.csv").read_text().replace(",1.0,0.94534051828,", ",1.5,0.94534051828,")
+    (bad_duty / "telemetry.csv").write_text(text)
+    assert main(["replay-duties", str(bad_duty)]) == 2
+    assert "in [0, 1]" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["replay-duties", str(bad_duty), "--start", "1,2"])
