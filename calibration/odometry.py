@@ -100,7 +100,7 @@ class OdometryConfig:
     """Shifts up to this are always searched (logged intervals can be shorter than the real ones)."""
     max_pitch_px: int = 2
     """Rows of vertical shift searched (the car bobs)."""
-    min_ncc: float = 0.5
+    min_ncc: float = 0.7
     """Pairs that match worse than this are left out."""
     huber_deg: float = 0.6
     """Residual beyond which a pair's weight falls (about one column)."""
