@@ -1,15 +1,20 @@
 """calibration/replay_duties.py and `twin replay-duties`: logged duties on the twin, both cameras' yaw rates."""
 import csv
 import shutil
+from pathlib import Path
 
 import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import numpy as np
 import pytest
 
+import calibration
 from calibration.replay_duties import BIN_COLUMNS, FRAME_COLUMNS, START, drive_logged_duties, replay_run
 from controller.telemetry import read_telemetry
 from twin.camera import CameraConfig
 from twin.cli import main
+from twin.physics_params import load_physics
+
+RUNS_FIT = Path(calibration.__file__).parent / "twin_runs2019.toml"
 
 
 def _cut_2019_run(real_runs, tmp_path, first: int, last: int):
@@ -94,3 +99,16 @@ def test_bad_run_folders_get_one_line(real_runs, tmp_path, capsys):
     assert "in [0, 1]" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["replay-duties", str(bad_duty), "--start", "1,2"])
+
+
+def test_runs_fit_meets_the_pivot_the_model_misses(real_runs, tmp_path):
+    """Frames 30-60 of leftTurnKalman (the approach, then the pivot at 0.26 / 1.0): the model's physics
+    pivots at more than twice the real rate; calibration/twin_runs2019.toml (grip 0.85) keeps the rolling
+    inner side rolling and meets the run within 15 %."""
+    run = _cut_2019_run(real_runs, tmp_path, 30, 60)
+    model = replay_run(run).bins
+    runs_fit = replay_run(run, physics=load_physics(RUNS_FIT)).bins
+    for bins in (model, runs_fit):
+        assert [round(b["duty_left_median"], 2) for b in bins] == [0.26] and bins[0]["judged"]
+    assert model[0]["true_over_real"] > 2.0 and not model[0]["within_true"]
+    assert runs_fit[0]["true_over_real"] == pytest.approx(1.0, abs=0.15) and runs_fit[0]["within_true"]
