@@ -8,8 +8,9 @@ vertical axis, where a yaw of ``d`` degrees is an exact sideways shift of ``d`` 
 degrees per column, for near and far things alike.
 
 Each pair of frames (consecutive, and up to ``baselines`` apart) is matched by the
-zero-mean normalised cross-correlation (NCC) of their gradient images over the columns
-they share, for every sideways shift with enough overlap and a few rows of pitch: the
+zero-mean normalised cross-correlation (NCC) of their horizontal gradients over the columns
+they share, for every sideways shift the car could have turned in the logged interval
+(``max_yaw_rate_dps``) with enough overlap and texture, and a few rows of pitch: the
 best shift is the yaw between them, its NCC the pair's confidence (1: identical after the
 shift). The yaw of every frame then comes from all the confident pairs at once, a 1-D
 least-squares problem solved with Huber weights, so one wrong match (a blank wall gives a
@@ -162,7 +163,10 @@ class YawTrack:
 # ---------------------------------------------------------------- one pair
 
 def gradient_image(frame: np.ndarray, maps: tuple[np.ndarray, np.ndarray], blur_px: float) -> np.ndarray:
-    """(rows, columns, 2) float32 horizontal and vertical gradients of a frame's grey levels on the cylinder."""
+    """(rows, columns, 1) float32 horizontal gradient of a frame's grey levels on the cylinder.
+
+    Only vertical edges tell a yaw: the horizon and the skirting boards match at every sideways shift.
+    """
     grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY).astype(np.float32)
     grey = cv2.remap(grey, maps[0], maps[1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     if blur_px > 0:
@@ -172,7 +176,7 @@ def gradient_image(frame: np.ndarray, maps: tuple[np.ndarray, np.ndarray], blur_
 
 def _column_sums(values: np.ndarray) -> np.ndarray:
     """Cumulative sums over columns of the per-column totals (index j: columns before j)."""
-    return np.concatenate([[0.0], np.cumsum(values.sum(axis=(0, 2)) if values.ndim == 3 else values)])
+    return np.concatenate([[0.0], np.cumsum(values.sum(axis=(0, 2)))])
 
 
 def shift_ncc(a: np.ndarray, b: np.ndarray, max_shift: int, min_texture: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -193,11 +197,11 @@ def shift_ncc(a: np.ndarray, b: np.ndarray, max_shift: int, min_texture: float =
     sum_a, sum_b = _column_sums(a), _column_sums(b)
     sq_a, sq_b = _column_sums(a * a), _column_sums(b * b)
     count = (stop_a - start_a) * rows * a.shape[2]
-    mean_a = (sum_a[stop_a] - sum_a[start_a])
-    mean_b = (sum_b[stop_a + shifts] - sum_b[start_a + shifts])
-    covariance = products - mean_a * mean_b / count
-    var_a = sq_a[stop_a] - sq_a[start_a] - mean_a ** 2 / count
-    var_b = sq_b[stop_a + shifts] - sq_b[start_a + shifts] - mean_b ** 2 / count
+    total_a = sum_a[stop_a] - sum_a[start_a]
+    total_b = sum_b[stop_a + shifts] - sum_b[start_a + shifts]
+    covariance = products - total_a * total_b / count
+    var_a = sq_a[stop_a] - sq_a[start_a] - total_a ** 2 / count
+    var_b = sq_b[stop_a + shifts] - sq_b[start_a + shifts] - total_b ** 2 / count
     ncc = covariance / np.sqrt(np.maximum(var_a * var_b, 1e-12))
     blank = np.minimum(var_a, var_b) < min_texture ** 2 * count
     return shifts, np.where(blank, -1.0, ncc)
