@@ -44,7 +44,7 @@ def _replay_duties(args: argparse.Namespace) -> int:
     bumped = int(replay.columns["twin_bumped"].sum())
     if bumped:
         print(f"warning: the twin's follower touched the room in {bumped} frames; try another --start")
-    for path in write_replay(replay, args.out or Path(args.run_dir) / "replay"):
+    for path in write_replay(replay, args.out or Path("out") / "replay" / Path(args.run_dir).resolve().name):
         print(f"wrote {path}")
     return 0
 
@@ -56,7 +56,7 @@ def add_replay_duties(subparsers: argparse._SubParsersAction) -> None:
     rep = subparsers.add_parser("replay-duties", help="a run's logged duties on the twin, open loop: yaw rate "
                                                       "from both cameras' frames, per frame and by duty pair")
     rep.add_argument("run_dir", type=Path, help="run folder: telemetry.csv (2019 or this project's) and frames.npz")
-    rep.add_argument("--out", type=Path, help="output folder (default RUN_DIR/replay)")
+    rep.add_argument("--out", type=Path, help="output folder (default out/replay/RUN_NAME)")
     rep.add_argument("--preset", default="paper", help="controller preset the params start from (default paper)")
     rep.add_argument("--params", type=Path, help="params file: its [twin] table sets the car's physics, its "
                                                  "[perception] the camera's field of view (Eq. 13)")
