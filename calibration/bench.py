@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import dataclasses
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
+from twin.gl import choose_backend
+
+choose_backend()  # a program: the OpenGL backend before MuJoCo loads
 from calibration.calibrate import MAX_EVALUATIONS, calibrate
 from calibration.measurements import load_measurements
 from controller.params import preset

@@ -6,6 +6,10 @@ from pathlib import Path
 
 import pytest
 
+from twin.gl import choose_backend
+
+choose_backend()  # before any test module imports MuJoCo
+
 REPO = Path(__file__).resolve().parents[1]
 
 

@@ -1,7 +1,6 @@
 """calibration/calibrate.py and table.py: the default calibration meets every target the measurements allow."""
 import json
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import pytest
 
 from calibration.calibrate import MAX_EVALUATIONS, calibrate, write_params_file, write_report

@@ -2,7 +2,6 @@
 import argparse
 import json
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import pytest
 
 from calibration.camera_fit import write_labelled

@@ -2,7 +2,6 @@
 import dataclasses
 import math
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import pytest
 
 from calibration.consistency import (speed_decay_ceiling, speed_decay_conflict, yellow_area_at_1m_pct,

@@ -1,7 +1,6 @@
 """calibration/physics_fit.py: the least-squares fit recovers a twin's parameters from its own runs."""
 import dataclasses
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import pytest
 
 from calibration.measurements import Straight, StraightCorrection, load_measurements

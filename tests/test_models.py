@@ -1,7 +1,6 @@
 """models/: each MJCF compiles alone, carries the report's numbers, and composes as scene.xml does."""
 import math
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import mujoco
 import numpy as np
 import pytest

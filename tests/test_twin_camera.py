@@ -3,7 +3,6 @@ import math
 import subprocess
 import sys
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import numpy as np
 import pytest
 

@@ -10,7 +10,6 @@ import shutil
 from pathlib import Path
 from typing import Callable
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import numpy as np
 import pytest
 

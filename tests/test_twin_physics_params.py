@@ -2,7 +2,6 @@
 import dataclasses
 import math
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import mujoco
 import pytest
 

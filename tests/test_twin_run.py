@@ -5,7 +5,6 @@ import os
 import subprocess
 import sys
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import numpy as np
 import pytest
 

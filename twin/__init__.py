@@ -1,7 +1,5 @@
 """The MuJoCo digital twin of the follower car and the leader truck.
 
-Importing ``twin`` picks the OpenGL backend (``twin.gl``) before MuJoCo loads.
+Importing ``twin`` does nothing; programs that render call ``twin.gl.choose_backend()``
+before anything imports MuJoCo.
 """
-from twin.gl import choose_backend
-
-choose_backend()

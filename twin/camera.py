@@ -157,6 +157,27 @@ def make_renderer(model: mujoco.MjModel, height_px: int, width_px: int) -> mujoc
                           "libegl1 libgl1 libegl-mesa0 (EGL) or libosmesa6 (OSMesa).") from err
 
 
+RENDERER_POOL_SIZE = 4
+"""Idle offscreen renderers kept for later cameras in this process (each holds a GL context)."""
+_idle_renderers: list[tuple[mujoco.MjModel, int, int, mujoco.Renderer]] = []
+
+
+def take_renderer(model: mujoco.MjModel, height_px: int, width_px: int) -> mujoco.Renderer:
+    """An idle renderer of this very model and size (``give_back_renderer``), else a new one."""
+    for i, (owner, height, width, renderer) in enumerate(_idle_renderers):
+        if owner is model and (height, width) == (height_px, width_px):
+            return _idle_renderers.pop(i)[3]
+    return make_renderer(model, height_px, width_px)
+
+
+def give_back_renderer(model: mujoco.MjModel, renderer: mujoco.Renderer) -> None:
+    """Keep ``renderer`` for the next camera on ``model`` (``TwinPhysics.from_world`` shares a world's
+    model between runs); the longest idle one is closed beyond ``RENDERER_POOL_SIZE``."""
+    _idle_renderers.append((model, renderer.height, renderer.width, renderer))
+    while len(_idle_renderers) > RENDERER_POOL_SIZE:
+        _idle_renderers.pop(0)[3].close()
+
+
 class OnboardCamera:
     """Renders ``follower/onboard`` frames as the Pi camera would deliver them.
 
@@ -171,7 +192,8 @@ class OnboardCamera:
         self.config = config
         self.exposure = AutoExposure(config.exposure)
         ss = config.supersample
-        self._renderer = make_renderer(model, config.height_px * ss, config.width_px * ss)
+        self._model = model
+        self._renderer = take_renderer(model, config.height_px * ss, config.width_px * ss)
         self._camera = mujoco.MjvCamera()
         self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self._camera.fixedcamid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA)
@@ -218,4 +240,5 @@ class OnboardCamera:
         self._settled = False
 
     def close(self) -> None:
-        self._renderer.close()
+        """Hand the renderer back for the next camera on the same model."""
+        give_back_renderer(self._model, self._renderer)

@@ -1,18 +1,23 @@
-"""Choose MuJoCo's OpenGL backend before MuJoCo is imported (issue 3, item 4).
+"""Choose MuJoCo's OpenGL backend, once, before MuJoCo is imported: ``choose_backend()``.
 
-``MUJOCO_GL`` is honoured when set. Otherwise EGL is tried, then OSMesa, each in a
-child process (a backend that fails in-process cannot be swapped for another: PyOpenGL
-binds its platform once). The choice is written to ``MUJOCO_GL`` so child processes
-agree. When neither works, rendering is disabled and ``require_rendering`` raises
-``NoGLBackend`` with the Debian packages to install; physics still runs.
+MuJoCo binds its GL backend at ``import mujoco`` (PyOpenGL binds its platform once), so
+the programs that render (the ``twin`` command, the benches, the tests) call
+``choose_backend()`` first; importing ``twin`` does nothing. ``MUJOCO_GL`` is honoured when
+set, with no check. Otherwise EGL is checked in this process, without binding anything
+(``ctypes`` opens libEGL and initialises a display of the EGL device platform, which is
+what ``mujoco.egl`` uses); only when that fails is OSMesa tried in a child process. The
+choice is written to ``MUJOCO_GL`` so child processes agree. When neither works, rendering
+is disabled and ``require_rendering`` raises ``NoGLBackend`` with the Debian packages to
+install; physics still runs.
 """
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import os
 import subprocess
 import sys
 
-BACKENDS = ("egl", "osmesa")
 DEBIAN_PACKAGES = {"egl": "libegl1 libgl1 libegl-mesa0", "osmesa": "libosmesa6"}
 _PROBE = (
     "import mujoco\n"
@@ -20,6 +25,8 @@ _PROBE = (
     "mujoco.Renderer(m, 8, 8).render()\n"
 )
 _DISABLED = ("off", "disable", "disabled", "false", "0")
+_EGL_PLATFORM_DEVICE_EXT = 0x313F
+_MAX_EGL_DEVICES = 16
 _failures: dict[str, str] = {}
 
 
@@ -27,7 +34,42 @@ class NoGLBackend(RuntimeError):
     """No OpenGL backend can render offscreen."""
 
 
+def egl_works() -> bool:
+    """An EGL device display initialises in this process (libEGL through ``ctypes``; nothing is bound)."""
+    name = ctypes.util.find_library("EGL") or "libEGL.so.1"
+    try:
+        egl = ctypes.CDLL(name)
+    except OSError as err:
+        _failures["egl"] = str(err)
+        return False
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    query_address = egl.eglGetProcAddress(b"eglQueryDevicesEXT")
+    display_address = egl.eglGetProcAddress(b"eglGetPlatformDisplayEXT")
+    if not (query_address and display_address):
+        _failures["egl"] = f"{name} has no EGL device platform (EGL_EXT_device_enumeration)"
+        return False
+    query_devices = ctypes.CFUNCTYPE(ctypes.c_uint, ctypes.c_int, ctypes.POINTER(ctypes.c_void_p),
+                                     ctypes.POINTER(ctypes.c_int))(query_address)
+    platform_display = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_uint, ctypes.c_void_p,
+                                        ctypes.c_void_p)(display_address)
+    egl.eglInitialize.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    egl.eglTerminate.argtypes = [ctypes.c_void_p]
+    devices, count = (ctypes.c_void_p * _MAX_EGL_DEVICES)(), ctypes.c_int(0)
+    if not query_devices(_MAX_EGL_DEVICES, devices, ctypes.byref(count)):
+        _failures["egl"] = "eglQueryDevicesEXT failed"
+        return False
+    for device in devices[:count.value]:
+        display = platform_display(_EGL_PLATFORM_DEVICE_EXT, device, None)
+        if display and egl.eglInitialize(display, None, None):
+            egl.eglTerminate(display)
+            return True
+    _failures["egl"] = f"no EGL device display initialises ({count.value} devices)"
+    return False
+
+
 def _probe(backend: str) -> bool:
+    """Render 8x8 pixels with ``backend`` in a child process."""
     env = dict(os.environ, MUJOCO_GL=backend)
     env.pop("PYOPENGL_PLATFORM", None)
     try:
@@ -43,7 +85,8 @@ def _probe(backend: str) -> bool:
 
 
 def choose_backend() -> str:
-    """The backend MuJoCo will use: ``MUJOCO_GL`` if set, else the first of EGL, OSMesa that works.
+    """The backend MuJoCo will use: ``MUJOCO_GL`` if set, else EGL if it works here, else OSMesa if
+    it works in a child, else ``disable``. Call it before anything imports ``mujoco``.
 
     Also asks Mesa's software rasteriser to draw in the calling thread
     (``LP_NUM_THREADS=0``): for 80x60 frames its worker threads cost more than they save.
@@ -52,7 +95,7 @@ def choose_backend() -> str:
     chosen = os.environ.get("MUJOCO_GL")
     if chosen is not None or "mujoco" in sys.modules:
         return chosen or ""
-    chosen = next((b for b in BACKENDS if _probe(b)), "disable")
+    chosen = "egl" if egl_works() else "osmesa" if _probe("osmesa") else "disable"
     os.environ["MUJOCO_GL"] = chosen
     return chosen
 

@@ -60,8 +60,20 @@ class TwinPhysics(mjcf.Physics):
 
     @classmethod
     def from_world(cls, options: WorldOptions = WorldOptions()) -> "TwinPhysics":
-        """Compile the room with both cars."""
-        return cls.from_mjcf_model(build_world(options))
+        """The room with both cars, at rest: fresh data on the model compiled for ``options``.
+
+        The last ``WORLD_CACHE_SIZE`` worlds compiled in this process are kept, so the runs of a
+        sweep compile each world once; their ``MjModel`` is shared (treat ``physics.model`` as
+        read-only, or compile your own with ``from_mjcf_model(build_world(options))``).
+        """
+        key = (cls, options)
+        template = _WORLDS.pop(key, None)
+        if template is None:
+            template = cls.from_mjcf_model(build_world(options))
+            while len(_WORLDS) >= WORLD_CACHE_SIZE:
+                _WORLDS.pop(next(iter(_WORLDS)))
+        _WORLDS[key] = template  # the most recently used last
+        return template.copy(share_model=True)
 
     # ------------------------------------------------------------ names -> indices, once
     def _id(self, kind: mujoco.mjtObj, name: str) -> int:
@@ -96,19 +108,38 @@ class TwinPhysics(mjcf.Physics):
         self._drive.restart()
 
     def advance(self, nstep: int) -> None:
-        """Step the physics ``nstep`` times (``timestep`` each, 2 ms), the drive's volts set before each step."""
-        m, d, index, drive = self.model.ptr, self.data.ptr, self._index, self._drive
-        qvel, ctrl, pending = d.qvel, d.ctrl, drive.pending
+        """Step the physics ``nstep`` times (``timestep`` each, 2 ms).
+
+        MuJoCo steps natively in blocks of up to ``supply_block_steps`` steps; before each block
+        ``twin.drive`` solves the supply for the wheels' speeds then and holds the motors' volts
+        for the block. A block ends where a pending command takes effect, so the latency stays
+        exact to the step.
+        """
+        m, d, drive = self.model.ptr, self.data.ptr, self._drive
+        pending, end = drive.pending, drive.step + max(nstep, 0)
         with self.check_invalid_state():
-            for _ in range(max(nstep, 0)):
+            while drive.step < end:
                 while pending and pending[0][0] <= drive.step:
                     drive.duties = pending.popleft()[1]
-                back_emf = [k * qvel[dof] for k, dof in zip(index.motor_k, index.wheel_dofs)]
-                volts = terminal_volts(index.supply, index.motor_r, drive.duties, back_emf, drive.state)
-                for ctrl_adr, v in zip(index.motor_ctrl, volts):
-                    ctrl[ctrl_adr] = v
-                mujoco.mj_step(m, d)
-                drive.step += 1
+                stop = min(end, drive.step + drive.block_steps, pending[0][0] if pending else end)
+                self._apply_supply()
+                mujoco.mj_step(m, d, stop - drive.step)
+                drive.step = stop
+
+    def _apply_supply(self) -> None:
+        """Set the motors' terminal volts from the duties in force and the wheels' speeds now."""
+        index, drive, d = self._index, self._drive, self.data.ptr
+        qvel, ctrl = d.qvel, d.ctrl
+        back_emf = [k * qvel[dof] for k, dof in zip(index.motor_k, index.wheel_dofs)]
+        volts = terminal_volts(index.supply, index.motor_r, drive.duties, back_emf, drive.state)
+        for ctrl_adr, v in zip(index.motor_ctrl, volts):
+            ctrl[ctrl_adr] = v
+
+    def set_supply_block_steps(self, steps: int) -> None:
+        """Solve the supply every ``steps`` steps (1: before every step, the stepping before blocks)."""
+        if steps < 1:
+            raise ValueError(f"steps: must be >= 1, got {steps!r}")
+        self._drive.block_steps = int(steps)
 
     def drive_state(self) -> DriveState:
         """Bus voltage and battery current after the last step."""
@@ -215,8 +246,13 @@ class TwinPhysics(mjcf.Physics):
         d.mocap_quat[mocap] = _yaw_quat(math.atan2(towards[1], towards[0]))
 
 
+WORLD_CACHE_SIZE = 8
+"""Compiled worlds ``TwinPhysics.from_world`` keeps in one process."""
+_WORLDS: dict[tuple[type, WorldOptions], TwinPhysics] = {}
 MAX_LATENCY_S = 1.0
 """Longest command latency ``set_command_latency`` accepts."""
+SUPPLY_BLOCK_STEPS = 10
+"""Default steps between solves of the supply (``TwinPhysics.advance``)."""
 
 
 @dataclass
@@ -225,6 +261,8 @@ class _Drive:
 
     step: int = 0
     latency_steps: int = 0
+    block_steps: int = SUPPLY_BLOCK_STEPS
+    """Steps MuJoCo takes natively between two solves of the supply."""
     duties: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
     """One duty per motor, in ``MOTORS`` order."""
     pending: deque = field(default_factory=deque)
