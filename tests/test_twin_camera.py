@@ -1,5 +1,6 @@
 """twin/camera.py: frame timing, the 50 degree view of Eq. 13, exposure, and frames like the recorded ones."""
 import math
+import os
 import subprocess
 import sys
 
@@ -11,6 +12,7 @@ from controller.perception import detect
 from tests.conftest import REPO
 from twin.camera import CameraConfig, FrameClock, OnboardCamera
 from twin.sim import Pose2D, TwinPhysics
+from twin.world import WorldOptions
 
 PAPER = preset("paper")
 
@@ -53,6 +55,20 @@ def test_frames_are_80x60_rgb_and_reproducible(physics):
         cam.close()
     assert frames[0].shape == (60, 80, 3) and frames[0].dtype == np.uint8
     assert frames[0].tobytes() == frames[1].tobytes()
+
+
+def test_a_closed_camera_hands_its_renderer_to_the_next_one_and_frames_stay_the_same(physics):
+    first = OnboardCamera(physics.model.ptr, CameraConfig(), np.random.default_rng(7))
+    renderer = first._renderer
+    frame = _look(physics, first, Pose2D(0, 0, 180), 0.8)
+    first.close()
+    other = TwinPhysics.from_world(WorldOptions(ball="green"))  # another model: a renderer of its own
+    stranger = OnboardCamera(other.model.ptr, CameraConfig(), np.random.default_rng(7))
+    second = OnboardCamera(physics.model.ptr, CameraConfig(), np.random.default_rng(7))
+    assert second._renderer is renderer and stranger._renderer is not renderer
+    assert _look(physics, second, Pose2D(0, 0, 180), 0.8).tobytes() == frame.tobytes()
+    second.close()
+    stranger.close()
 
 
 def test_frame_clock_has_the_rate_and_jitter():
@@ -153,3 +169,17 @@ def test_no_gl_backend_names_the_packages():
             "except NoGLBackend as err:\n    print(err)\n")
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert "apt-get install libegl1" in out.stdout and "libosmesa6" in out.stdout, out.stderr
+
+
+def test_import_twin_does_nothing_and_mujoco_gl_set_means_no_probe():
+    code = ("import os, sys, subprocess\n"
+            "import twin\n"
+            "print('mujoco' in sys.modules, os.environ.get('MUJOCO_GL'))\n"
+            "from twin import gl\n"
+            "def no_child(*args, **kwargs): raise AssertionError('a probe child')\n"
+            "subprocess.run = no_child\n"
+            "os.environ['MUJOCO_GL'] = 'osmesa'\n"
+            "print(gl.choose_backend())\n")
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
+    assert out.stdout.split() == ["False", "None", "osmesa"], out.stderr

@@ -8,7 +8,7 @@ import pytest
 from controller.params import preset
 from controller.steering import steer
 from twin.physics_params import model_physics
-from twin.sim import LeaderCommand, LeaderDriver, Pose2D, TruckSpec, TwinPhysics, measure_motion
+from twin.sim import SUPPLY_BLOCK_STEPS, LeaderCommand, LeaderDriver, Pose2D, TruckSpec, TwinPhysics, measure_motion
 from twin.world import WorldOptions
 
 
@@ -126,6 +126,42 @@ def test_command_latency_delays_the_motors(physics):
     for bad in (-0.1, 1.5, math.nan):
         with pytest.raises(ValueError, match="latency_s"):
             physics.set_command_latency(bad)
+
+
+def test_a_command_reaches_the_motors_at_its_step_inside_a_supply_block(physics):
+    """34 ms of latency is 17 steps, not a whole block of 10: the volts change between steps 17 and 18."""
+    physics.reset()
+    physics.place_follower(Pose2D(0.0, 0.0, 0.0))
+    physics.set_command_latency(0.034)
+    physics.set_duties(1.0, 1.0)
+    physics.advance(17)
+    assert list(physics.data.ptr.ctrl) == [0.0] * 4
+    physics.advance(1)
+    assert min(physics.data.ptr.ctrl) > 4.0
+    with pytest.raises(ValueError, match="steps"):
+        physics.set_supply_block_steps(0)
+
+
+@pytest.mark.parametrize("left,right,what", [(1.0, 1.0, "speed_mps"), (0.6, 1.0, "yaw_rate_dps"), (0.0, 1.0, "yaw_rate_dps")])
+def test_supply_blocks_keep_the_open_loop_motion_of_a_solve_every_step(left, right, what):
+    """The supply solved every step (the stepping before blocks) and every SUPPLY_BLOCK_STEPS: within 0.5 %."""
+    physics = TwinPhysics.from_world()
+    blocks = getattr(measure_motion(physics, left, right, settle_s=1.0, measure_s=1.0), what)
+    physics.set_supply_block_steps(1)
+    every_step = getattr(measure_motion(physics, left, right, settle_s=1.0, measure_s=1.0), what)
+    assert SUPPLY_BLOCK_STEPS > 1 and blocks != every_step
+    assert blocks == pytest.approx(every_step, rel=0.005)
+
+
+def test_worlds_compiled_once_share_the_model_not_the_state():
+    a, b = TwinPhysics.from_world(), TwinPhysics.from_world()
+    green = TwinPhysics.from_world(WorldOptions(ball="green"))
+    assert a.model.ptr is b.model.ptr and green.model.ptr is not a.model.ptr
+    a.reset()
+    b.reset()
+    a.set_duties(1.0, 1.0)
+    a.advance(200)
+    assert a.follower_pose().x_m > 0.02 and b.follower_pose() == Pose2D(0.0, 0.0, 0.0)
 
 
 def test_physics_is_deterministic(physics):

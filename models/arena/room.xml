@@ -6,7 +6,7 @@
   <compiler angle="degree" autolimits="true"/>
   <!-- 2 ms step (issue 3); elliptic cones keep the slip-steered yaw clean; implicitfast
        integrates the motors' back-EMF damping implicitly. -->
-  <option timestep="0.002" integrator="implicitfast" cone="elliptic"/>
+  <option timestep="0.002" integrator="implicitfast" cone="elliptic" solver="CG"/>
 
   <visual>
     <!-- No shadows, no multisampling: an 80x60 frame in about 1 ms instead of 32 ms. One quad per
