@@ -45,8 +45,8 @@ MOTION_TARGETS = (  # (label, duty_left, duty_right, what, target, tolerance) fr
     ("spin, right 1.0 / left 0 (CCW)", 0.0, 1.0, "yaw_rate_dps", 130.0, 0.15),
     ("spin, left 1.0 / right 0 (CW)", 1.0, 0.0, "yaw_rate_dps", -134.0, 0.15),
 )
-SOLVERS = (("CG", mujoco.mjtSolver.mjSOL_CG), ("PGS", mujoco.mjtSolver.mjSOL_PGS))
-"""Alternatives to the model's solver, timed per step on the same circle."""
+SOLVERS = {mujoco.mjtSolver.mjSOL_NEWTON: "Newton", mujoco.mjtSolver.mjSOL_CG: "CG", mujoco.mjtSolver.mjSOL_PGS: "PGS"}
+"""The solvers timed per step on the same circle (``models/arena/room.xml`` picks one)."""
 
 
 def _best_s(action: Callable[[], object], repeats: int = REPEATS) -> float:
@@ -82,11 +82,17 @@ def physics_costs_us() -> dict[str, float]:
     costs["mj_step"] = _best_s(lambda: mujoco.mj_step(m, d, steps)) / steps * 1e6
     solves = 2000
     costs["supply"] = _best_s(lambda: [physics._apply_supply() for _ in range(solves)]) / solves * 1e6
-    for name, solver in SOLVERS:
-        other = _circling(TwinPhysics.from_mjcf_model(build_world()))
-        other.model.ptr.opt.solver = solver
-        costs[f"mj_step {name}"] = _best_s(lambda: mujoco.mj_step(other.model.ptr, other.data.ptr, steps)) / steps * 1e6
+    for solver, name in SOLVERS.items():
+        if solver != m.opt.solver:
+            other = _circling(TwinPhysics.from_mjcf_model(build_world()))
+            other.model.ptr.opt.solver = solver
+            costs[f"mj_step {name}"] = _best_s(lambda: mujoco.mj_step(other.model.ptr, other.data.ptr, steps)) / steps * 1e6
     return costs
+
+
+def model_solver() -> str:
+    """The name of the solver the model uses."""
+    return SOLVERS[mujoco.mjtSolver(TwinPhysics.from_world().model.ptr.opt.solver)]
 
 
 def frame_costs_ms(frames: int = 300) -> tuple[float, float]:
@@ -205,11 +211,12 @@ def main() -> None:
     floor_s = steps * step_us["mj_step"] * 1e-6 + frames * (render_ms + control_ms) * 1e-3
     loop_parts_s = {"MuJoCo": steps * step_us["mj_step"] * 1e-6, "render": frames * render_ms * 1e-3,
                     "controller": frames * control_ms * 1e-3}
-    loop_parts_s["supply + glue"] = new_s - sum(loop_parts_s.values())
+    loop_parts_s["the rest: supply, truck, truth, Python"] = new_s - sum(loop_parts_s.values())
     start = start_up_costs_s()
     process = process_costs_s()
     run_s, loop_s = process["twin run circle"], process["twin run circle, loop"]
     sim_s = process["twin run circle, simulated"]
+    solver = model_solver()
     glue_us = step_us["advance"] - step_us["mj_step"] - step_us["supply"] / SUPPLY_BLOCK_STEPS
     lines = [
         _row("twin (best of 3; 2 ms steps)", "value", "previous / floor", "target"),
@@ -222,13 +229,14 @@ def main() -> None:
         _row("physics only (advance, circling)", _x(step_us["advance"] * 1e-6, 0.002),
              f"{_x(step_us['advance, previous'] * 1e-6, 0.002)} previous; floor "
              f"{_x(step_us['mj_step'] * 1e-6, 0.002)}", ""),
-        _row("  per step: MuJoCo (mj_step alone)", f"{step_us['mj_step']:.1f} us", "its own floor", ""),
+        _row(f"  per step: MuJoCo (mj_step alone, {solver})", f"{step_us['mj_step']:.1f} us", "its own floor", ""),
         _row(f"  per step: supply (a solve / {SUPPLY_BLOCK_STEPS} steps)", f"{step_us['supply'] / SUPPLY_BLOCK_STEPS:.2f} us",
              f"{step_us['supply']:.1f} us per step previous", ""),
         _row("  per step: Python glue", f"{glue_us:.2f} us",
              f"{step_us['advance, previous'] - step_us['mj_step'] - step_us['supply']:.1f} us previous", ""),
-        *(_row(f"  mj_step with solver {name} (model: Newton)", f"{step_us[f'mj_step {name}']:.1f} us",
-               f"{step_us[f'mj_step {name}'] / step_us['mj_step']:.2f} x Newton", "") for name, _ in SOLVERS),
+        *(_row(f"  mj_step with solver {name} (the model's: {solver})", f"{step_us[key]:.1f} us",
+               f"{step_us[key] / step_us['mj_step']:.2f} x {solver}", "")
+          for name in SOLVERS.values() if (key := f"mj_step {name}") in step_us),
         _row("render + exposure, 80x60", f"{render_ms:.2f} ms", "", ""),
         _row("controller step (paper preset)", f"{control_ms:.2f} ms", "", ""),
         _row("GL choice, MUJOCO_GL unset (in-process EGL)", f"{1e3 * start['egl check']:.0f} ms",

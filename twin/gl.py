@@ -35,7 +35,11 @@ class NoGLBackend(RuntimeError):
 
 
 def egl_works() -> bool:
-    """An EGL device display initialises in this process (libEGL through ``ctypes``; nothing is bound)."""
+    """An EGL device display initialises in this process (libEGL through ``ctypes``; nothing is bound).
+
+    The display is not terminated: EGL displays are one per device and process, and MuJoCo's
+    contexts live on the same one.
+    """
     name = ctypes.util.find_library("EGL") or "libEGL.so.1"
     try:
         egl = ctypes.CDLL(name)
@@ -54,7 +58,6 @@ def egl_works() -> bool:
     platform_display = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_uint, ctypes.c_void_p,
                                         ctypes.c_void_p)(display_address)
     egl.eglInitialize.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
-    egl.eglTerminate.argtypes = [ctypes.c_void_p]
     devices, count = (ctypes.c_void_p * _MAX_EGL_DEVICES)(), ctypes.c_int(0)
     if not query_devices(_MAX_EGL_DEVICES, devices, ctypes.byref(count)):
         _failures["egl"] = "eglQueryDevicesEXT failed"
@@ -62,8 +65,7 @@ def egl_works() -> bool:
     for device in devices[:count.value]:
         display = platform_display(_EGL_PLATFORM_DEVICE_EXT, device, None)
         if display and egl.eglInitialize(display, None, None):
-            egl.eglTerminate(display)
-            return True
+            return True  # left initialised: the display is the process's, shared with mujoco.egl
     _failures["egl"] = f"no EGL device display initialises ({count.value} devices)"
     return False
 

@@ -2,9 +2,9 @@
 
 ``TwinPhysics`` is a dm_control ``Physics`` with accessors in the dm_control-suite style
 (``physics.follower_pose()``, ``physics.true_range_angle()``). The follower moves only
-through its four ``dcmotor`` actuators: each step, ``twin.drive`` turns the two duties, the
-battery, the L293D and the motors' back-EMF into their terminal volts (Section III), and
-nothing sets its velocity. The truck is kinematic: ``LeaderDriver`` turns binary
+through its four ``dcmotor`` actuators: every ``SUPPLY_BLOCK_STEPS`` steps, ``twin.drive``
+turns the two duties, the battery, the L293D and the motors' back-EMF into their terminal
+volts (Section III), and nothing sets its velocity. The truck is kinematic: ``LeaderDriver`` turns binary
 throttle and steering pulses into its pose, as the toy's thumb-driven controls did
 (Section III, VII), and the truck's mocap frame is put there.
 """
@@ -82,24 +82,16 @@ class TwinPhysics(mjcf.Physics):
             raise KeyError(f"the model has no {kind.name[6:].lower()} named {name!r}")
         return index
 
-    @property
-    def _index(self) -> "_Index":
-        index = self.__dict__.get("_cached_index")
-        if index is None:
-            index = self.__dict__["_cached_index"] = _Index.of(self)
-        return index
+    def _reload_from_data(self, data) -> None:
+        """dm_control's constructor and ``copy``: also the index of the named elements and a stopped drive."""
+        super()._reload_from_data(data)
+        self._index = _Index.of(self)
+        self._drive = _Drive()
 
     def numeric(self, name: str) -> float:
         """A ``<custom><numeric>`` value of the model, e.g. ``follower/bridge_drop_v``."""
         index = self._id(mujoco.mjtObj.mjOBJ_NUMERIC, name)
         return float(self.model.ptr.numeric_data[self.model.ptr.numeric_adr[index]])
-
-    @property
-    def _drive(self) -> "_Drive":
-        drive = self.__dict__.get("_cached_drive")
-        if drive is None:
-            drive = self.__dict__["_cached_drive"] = _Drive()
-        return drive
 
     # ------------------------------------------------------------ time
     def reset(self, keyframe_id: int | None = None) -> None:
@@ -142,7 +134,7 @@ class TwinPhysics(mjcf.Physics):
         self._drive.block_steps = int(steps)
 
     def drive_state(self) -> DriveState:
-        """Bus voltage and battery current after the last step."""
+        """Bus voltage and battery current at the last solve of the supply (``advance``)."""
         return self._drive.state
 
     def sync_kinematics(self) -> None:
@@ -164,14 +156,6 @@ class TwinPhysics(mjcf.Physics):
         d.qpos[a + 3:a + 7] = _yaw_quat(math.radians(pose.yaw_deg))
         d.qvel[v:v + 6] = 0.0
         self.sync_kinematics()
-
-    def follower_speed_mps(self) -> float:
-        """Forward speed of the chassis (velocimeter x)."""
-        return float(self.data.ptr.sensordata[self._index.velocimeter])
-
-    def follower_yaw_rate_dps(self) -> float:
-        """Yaw rate of the chassis, counter-clockwise positive (gyro z)."""
-        return math.degrees(self.data.ptr.sensordata[self._index.gyro + 2])
 
     def follower_bumped(self) -> bool:
         """The follower's bumper touches a wall or the furniture now."""
@@ -292,8 +276,6 @@ class _Index:
     bumper: int
     truck_mocap: int
     sheet_mocap: int
-    velocimeter: int
-    gyro: int
 
     @classmethod
     def of(cls, physics: TwinPhysics) -> "_Index":
@@ -317,8 +299,6 @@ class _Index:
             bumper=find(obj.mjOBJ_GEOM, "follower/bumper"),
             truck_mocap=int(m.body_mocapid[m.body_rootid[find(obj.mjOBJ_BODY, "truck/truck")]]),
             sheet_mocap=int(m.body_mocapid[find(obj.mjOBJ_BODY, SHEET_BODY)]),
-            velocimeter=int(m.sensor_adr[find(obj.mjOBJ_SENSOR, "follower/chassis_velocity")]),
-            gyro=int(m.sensor_adr[find(obj.mjOBJ_SENSOR, "follower/chassis_gyro")]),
         )
 
 
