@@ -129,7 +129,7 @@ def test_command_latency_delays_the_motors(physics):
 
 
 def test_a_command_reaches_the_motors_at_its_step_inside_a_supply_block(physics):
-    """34 ms of latency is 17 steps, not a whole block of 10: the volts change between steps 17 and 18."""
+    """34 ms of latency is 17 steps, not a whole number of supply blocks: the volts change between steps 17 and 18."""
     physics.reset()
     physics.place_follower(Pose2D(0.0, 0.0, 0.0))
     physics.set_command_latency(0.034)

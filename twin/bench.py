@@ -158,13 +158,16 @@ def _process_s(args: list[str], env: dict[str, str]) -> float:
 
 
 def process_costs_s() -> dict[str, float]:
-    """Whole processes: ``import twin``, ``import twin.run``, ``twin --help``, ``twin run circle --quiet``
-    (its own ``wall_s`` is the loop: the rest is start-up)."""
+    """Whole processes: ``import twin``, ``import twin.run`` and the two imports that dominate it
+    (``filterpy.kalman`` pulls in ``scipy.stats``), ``twin --help``, ``twin run circle --quiet`` (its
+    own ``wall_s`` is the loop: the rest is start-up)."""
     env = dict(os.environ)
     twin_cli = [str(Path(sys.executable).with_name("twin"))]
     costs = {
         "python": _process_s([sys.executable, "-c", "pass"], env),
         "import twin": _process_s([sys.executable, "-c", "import twin"], env),
+        "import mujoco": _process_s([sys.executable, "-c", "import mujoco"], env),
+        "import filterpy": _process_s([sys.executable, "-c", "import filterpy.kalman"], env),
         "import twin.run": _process_s([sys.executable, "-c", "import twin.run"], env),
         "twin --help": _process_s(twin_cli + ["--help"], env),
     }
@@ -247,7 +250,8 @@ def main() -> None:
              f"{1e3 * start['new renderer']:.0f} ms new", ""),
         _row("process: python -c pass / import twin", f"{process['import twin']:.2f} s",
              f"{process['python']:.2f} s python alone", ""),
-        _row("process: import twin.run", f"{process['import twin.run']:.2f} s", "", ""),
+        _row("process: import twin.run", f"{process['import twin.run']:.2f} s",
+             f"mujoco {process['import mujoco']:.2f} s, filterpy {process['import filterpy']:.2f} s", ""),
         _row("process: twin --help", f"{process['twin --help']:.2f} s", "", "0.3 s"),
         _row(f"process: twin run circle --quiet ({sim_s:g} s, 10 Hz)", f"{run_s:.2f} s = {_x(run_s, sim_s)}",
              f"loop {loop_s:.2f} s, start-up {run_s - loop_s:.2f} s", "<= 0.75 s (40x)"),

@@ -235,7 +235,7 @@ WORLD_CACHE_SIZE = 8
 _WORLDS: dict[tuple[type, WorldOptions], TwinPhysics] = {}
 MAX_LATENCY_S = 1.0
 """Longest command latency ``set_command_latency`` accepts."""
-SUPPLY_BLOCK_STEPS = 10
+SUPPLY_BLOCK_STEPS = 5
 """Default steps between solves of the supply (``TwinPhysics.advance``)."""
 
 
