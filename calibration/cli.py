@@ -17,7 +17,8 @@ import sys
 from pathlib import Path
 from typing import Optional
 
-from twin.sim import ORIGIN, Motion, Pose2D
+from twin.open_loop import ORIGIN, Motion
+from twin.physics import Pose2D
 
 DRIVE_STARTS = (Pose2D(-2.4, -1.0, 0.0), ORIGIN)
 """Where ``twin drive`` starts: west, with 5.2 m of free floor ahead between the shelf and the
@@ -65,7 +66,8 @@ def _print_written(out: Optional[Path], what: str) -> None:
 
 def _drive(args: argparse.Namespace) -> int:
     from twin.physics_params import load_physics, model_physics
-    from twin.sim import TwinPhysics, measure_motion
+    from twin.open_loop import measure_motion
+    from twin.physics import TwinPhysics
     from twin.world import WorldOptions
 
     for name in ("duty_left", "duty_right"):

@@ -1,6 +1,6 @@
 """Open-loop runs of the twin on its floor: the stopwatch experiments of Section III.
 
-Every measurement of a car is a run at fixed duties from rest (``twin.sim.measure_motion``):
+Every measurement of a car is a run at fixed duties from rest (``twin.open_loop.measure_motion``):
 straight runs, spins, unequal duties (Eq. 5's decay), the duties Eq. 21 gives at
 theta = 0 (theta_0 drives the car straight) and the lowest duty that starts it (Eq. 8).
 """
@@ -17,7 +17,8 @@ from calibration.motion_fit import predicted_rates
 from controller.params import SteeringParams
 from controller.steering import steer
 from twin.physics_params import FollowerPhysics
-from twin.sim import Motion, TwinPhysics, measure_motion
+from twin.open_loop import Motion, measure_motion
+from twin.physics import TwinPhysics
 from twin.world import WorldOptions
 
 SETTLE_S = 1.0

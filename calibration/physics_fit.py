@@ -31,9 +31,9 @@ from scipy.optimize import least_squares
 from calibration.measurements import Measurements
 from calibration.open_loop import TwinFloor, crossing_deg
 from controller.params import SteeringParams
-from twin.drive import DriveState, terminal_volts
+from twin.supply import DriveState, terminal_volts
 from twin.physics_params import FollowerPhysics
-from twin.sim import Motion
+from twin.open_loop import Motion
 
 FITTED = ("motor_constant_left_v_s_per_rad", "motor_constant_right_v_s_per_rad", "gear_coulomb_friction_nm",
           "front_axle_toe_deg")

@@ -18,7 +18,7 @@ import numpy as np
 from calibration.camera_fit import CameraFit, fit_labelled, sight
 from controller.params import PerceptionParams
 from twin.camera import CameraConfig, OnboardCamera
-from twin.sim import Pose2D, TwinPhysics
+from twin.physics import Pose2D, TwinPhysics
 from twin.world import WorldOptions
 
 RANGES_M = (0.3, 0.45, 0.6, 0.8, 1.0, 1.25, 1.5)

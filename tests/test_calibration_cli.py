@@ -10,7 +10,8 @@ from calibration.measurements import DEFAULT_MEASUREMENTS
 from calibration.twin_camera import BallRenders
 from controller.params import load_params, preset
 from twin.physics_params import load_physics, model_physics
-from twin.sim import ORIGIN, TwinPhysics, measure_motion
+from twin.open_loop import ORIGIN, measure_motion
+from twin.physics import TwinPhysics
 
 
 def _run(*argv: str) -> int:

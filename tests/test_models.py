@@ -8,7 +8,7 @@ import pytest
 from models import MODELS_DIR
 from twin.physics_params import model_physics
 from twin.world import WorldOptions, build_world
-from twin.sim import TwinPhysics
+from twin.physics import TwinPhysics
 
 MODEL_FILES = ["follower/follower.xml", "leader/truck.xml", "arena/room.xml", "scene.xml"]
 

@@ -11,7 +11,7 @@ from controller.params import preset
 from controller.perception import detect
 from tests.conftest import REPO
 from twin.camera import CameraConfig, FrameClock, OnboardCamera
-from twin.sim import Pose2D, TwinPhysics
+from twin.physics import Pose2D, TwinPhysics
 from twin.world import WorldOptions
 
 PAPER = preset("paper")
@@ -163,7 +163,7 @@ def test_exposure_follows_with_a_lag(physics, camera, window_alpha):
 
 def test_no_gl_backend_names_the_packages():
     code = ("import os; os.environ['MUJOCO_GL'] = 'disable'\n"
-            "import twin\nfrom twin.camera import make_renderer\nfrom twin.sim import TwinPhysics\n"
+            "import twin\nfrom twin.camera import make_renderer\nfrom twin.physics import TwinPhysics\n"
             "from twin.gl import NoGLBackend\n"
             "try:\n    make_renderer(TwinPhysics.from_world().model.ptr, 60, 80)\n"
             "except NoGLBackend as err:\n    print(err)\n")

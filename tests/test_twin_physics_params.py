@@ -8,7 +8,7 @@ import pytest
 from controller.params import load_params
 from models import MODELS_DIR
 from twin.physics_params import (FollowerPhysics, dumps_physics, load_physics, model_physics, physics_from_dict)
-from twin.sim import TwinPhysics
+from twin.physics import TwinPhysics
 from twin.world import WorldOptions
 
 

@@ -32,7 +32,8 @@ from twin import gl  # noqa: E402
 from twin.camera import CameraConfig, OnboardCamera, give_back_renderer, take_renderer  # noqa: E402
 from twin.run import ClosedLoop, RunConfig, run  # noqa: E402
 from twin.scenarios import get_scenario  # noqa: E402
-from twin.sim import SUPPLY_BLOCK_STEPS, Pose2D, TwinPhysics, measure_motion  # noqa: E402
+from twin.open_loop import measure_motion  # noqa: E402
+from twin.physics import SUPPLY_BLOCK_STEPS, Pose2D, TwinPhysics  # noqa: E402
 from twin.world import build_world  # noqa: E402
 
 CIRCLE_HZ = 15.0

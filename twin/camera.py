@@ -181,7 +181,7 @@ def give_back_renderer(model: mujoco.MjModel, renderer: mujoco.Renderer) -> None
 class OnboardCamera:
     """Renders ``follower/onboard`` frames as the Pi camera would deliver them.
 
-    >>> from twin.sim import TwinPhysics
+    >>> from twin.physics import TwinPhysics
     >>> physics = TwinPhysics.from_world()
     >>> camera = OnboardCamera(physics.model.ptr, CameraConfig(), np.random.default_rng(0))
     >>> camera.capture(physics.data.ptr, dt_s=0.1).shape

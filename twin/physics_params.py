@@ -1,7 +1,7 @@
 """The follower's physical parameters: the ``[twin]`` table of a params file.
 
 ``FollowerPhysics`` holds the numbers the calibration fits (``twin calibrate``) and a user may
-set: battery and L293D (``twin.drive``), the motors, the gearbox friction and the tyres. Its
+set: battery and L293D (``twin.supply``), the motors, the gearbox friction and the tyres. Its
 defaults are read from ``models/follower/follower.xml``, which stays the one source of each
 number (its README says where each comes from and how faithful it is); ``apply_physics``
 writes a ``FollowerPhysics`` back into a parsed follower before ``twin.world`` compiles it.
@@ -22,7 +22,7 @@ from dm_control import mjcf
 from controller.params import replace_from_table
 from controller.tomlfile import load_toml
 from models import MODELS_DIR
-from twin.drive import Supply
+from twin.supply import Supply
 from twin.mjcf_schema import ensure_dcmotor
 
 FOLLOWER_XML = MODELS_DIR / "follower" / "follower.xml"
@@ -85,7 +85,7 @@ class FollowerPhysics:
 
     @property
     def supply(self) -> Supply:
-        """The battery and the L293D as ``twin.drive`` computes them."""
+        """The battery and the L293D as ``twin.supply`` computes them."""
         return Supply(self.battery_emf_v, self.battery_resistance_ohm, self.bridge_drop_v, self.pwm_on_enable)
 
 

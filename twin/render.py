@@ -18,7 +18,7 @@ import numpy as np
 
 from controller.telemetry import read_telemetry
 from twin.camera import make_renderer
-from twin.sim import Pose2D, TwinPhysics
+from twin.physics import Pose2D, TwinPhysics
 from twin.video import RunVideo, text_lines
 from twin.world import WorldOptions
 

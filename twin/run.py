@@ -23,7 +23,8 @@ from controller.telemetry import TelemetryWriter, records_to_columns
 from twin.camera import CameraConfig, FrameClock, OnboardCamera
 from twin.physics_params import FollowerPhysics
 from twin.scenarios import Scenario
-from twin.sim import LeaderDriver, TruckSpec, TwinPhysics
+from twin.leader import LeaderDriver, TruckSpec
+from twin.physics import TwinPhysics
 from twin.summary import summarize
 
 TRUTH_COLUMNS = ("true_range_m", "true_angle_deg", "follower_x_m", "follower_y_m", "follower_yaw_deg",

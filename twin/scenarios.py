@@ -11,7 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from twin.sim import LeaderCommand, Pose2D
+from twin.leader import LeaderCommand
+from twin.physics import Pose2D
 from twin.world import WorldOptions
 
 START_RANGE_M = 0.75

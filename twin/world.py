@@ -4,7 +4,7 @@ The arena is the root model (it carries the world's options, lights and floor); 
 follower and the truck are attached under their model names, so every element is
 addressed as ``follower/...`` or ``truck/...``, the same names ``models/scene.xml``
 gives them. The follower's free joint moves to its attachment frame, where MuJoCo
-requires it; the truck's frame is a mocap body, moved by ``twin.sim.LeaderDriver``.
+requires it; the truck's frame is a mocap body, moved by ``twin.leader.LeaderDriver``.
 The follower's physical parameters (``WorldOptions.physics``, the ``[twin]`` table of a
 params file) are written into its MJCF before it is attached.
 """

@@ -1,7 +1,7 @@
-"""twin/drive.py: the battery, the L293D and the four motors' terminal volts (Section III)."""
+"""twin/supply.py: the battery, the L293D and the four motors' terminal volts (Section III)."""
 import pytest
 
-from twin.drive import DriveState, Supply, terminal_volts
+from twin.supply import DriveState, Supply, terminal_volts
 
 R_OHM = 14.5
 

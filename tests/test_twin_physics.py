@@ -1,4 +1,4 @@
-"""twin/sim.py: the follower's open-loop motion against Section III, the drive chain, the truck's driver."""
+"""twin/physics.py and twin/open_loop.py: the follower's open-loop motion against Section III, the drive chain."""
 import dataclasses
 import math
 
@@ -8,7 +8,8 @@ import pytest
 from controller.params import preset
 from controller.steering import steer
 from twin.physics_params import model_physics
-from twin.sim import SUPPLY_BLOCK_STEPS, LeaderCommand, LeaderDriver, Pose2D, TruckSpec, TwinPhysics, measure_motion
+from twin.open_loop import measure_motion
+from twin.physics import SUPPLY_BLOCK_STEPS, Pose2D, TwinPhysics
 from twin.world import WorldOptions
 
 
@@ -195,38 +196,6 @@ def test_sheet_hangs_between_camera_and_ball(physics):
     assert physics.camera_position()[0] < sheet[0] < physics.ball_position()[0]
     physics.hold_sheet(False)
     assert physics.data.ptr.mocap_pos[physics.model.ptr.body("sheet").mocapid[0]][2] < 0
-
-
-@pytest.fixture(scope="module")
-def spec(physics) -> TruckSpec:
-    return TruckSpec.from_physics(physics)
-
-
-def test_pulsed_throttle_reaches_the_mean_speed(spec):
-    driver = LeaderDriver(spec, Pose2D(0.0, 0.0, 0.0))
-    driver.step(lambda t: LeaderCommand(0.3), 0.0, 2.0)
-    x0 = driver.x_m
-    driver.step(lambda t: LeaderCommand(0.3), 2.0, 4.0)
-    assert (driver.x_m - x0) / 4.0 == pytest.approx(0.3, rel=0.08)
-    assert driver.y_m == pytest.approx(0.0) and driver.yaw_rad == pytest.approx(0.0)
-
-
-def test_pulsed_steering_reaches_the_turn_radius(spec):
-    driver = LeaderDriver(spec, Pose2D(0.0, 0.0, 0.0))
-    command = LeaderCommand(0.3, 0.8)
-    driver.step(lambda t: command, 0.0, 2.0)
-    yaw0 = driver.yaw_rad
-    driver.step(lambda t: command, 2.0, 4.0)
-    radius_m = 0.3 * 4.0 / (driver.yaw_rad - yaw0)
-    assert radius_m == pytest.approx(0.8, rel=0.15)
-
-
-def test_reverse_and_stop(spec):
-    driver = LeaderDriver(spec, Pose2D(0.0, 0.0, 0.0))
-    driver.step(lambda t: LeaderCommand(-0.2), 0.0, 3.0)
-    assert driver.x_m < -0.3
-    driver.step(lambda t: LeaderCommand(), 3.0, 2.0)
-    assert abs(driver.speed_mps) < 0.01
 
 
 @pytest.mark.parametrize("range_m,angle_deg", [(0.4, -20.0), (1.0, 0.0), (1.5, 15.0)])

@@ -1,25 +1,24 @@
-"""Physics of the twin: duties to motor volts, the truck's driver, named accessors.
+"""The twin's physics: the composed world with named accessors, duties to motor volts.
 
 ``TwinPhysics`` is a dm_control ``Physics`` with accessors in the dm_control-suite style
 (``physics.follower_pose()``, ``physics.true_range_angle()``). The follower moves only
-through its four ``dcmotor`` actuators: every ``SUPPLY_BLOCK_STEPS`` steps, ``twin.drive``
+through its four ``dcmotor`` actuators: every ``SUPPLY_BLOCK_STEPS`` steps, ``twin.supply``
 turns the two duties, the battery, the L293D and the motors' back-EMF into their terminal
-volts (Section III), and nothing sets its velocity. The truck is kinematic: ``LeaderDriver`` turns binary
-throttle and steering pulses into its pose, as the toy's thumb-driven controls did
-(Section III, VII), and the truck's mocap frame is put there.
+volts (Section III), and nothing sets its velocity. The truck is a mocap body: its driver
+(``twin.leader``) says where it is, ``place_leader`` puts it there.
 """
 from __future__ import annotations
 
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 from dm_control import mjcf
 
-from twin.drive import DriveState, Supply, terminal_volts
+from twin.supply import DriveState, Supply, terminal_volts
 from twin.world import WorldOptions, build_world
 
 LEFT_MOTORS = ("follower/motor_fl", "follower/motor_rl")
@@ -103,7 +102,7 @@ class TwinPhysics(mjcf.Physics):
         """Step the physics ``nstep`` times (``timestep`` each, 2 ms).
 
         MuJoCo steps natively in blocks of up to ``supply_block_steps`` steps; before each block
-        ``twin.drive`` solves the supply for the wheels' speeds then and holds the motors' volts
+        ``twin.supply`` solves the supply for the wheels' speeds then and holds the motors' volts
         for the block. A block ends where a pending command takes effect, so the latency stays
         exact to the step.
         """
@@ -300,145 +299,3 @@ class _Index:
             truck_mocap=int(m.body_mocapid[m.body_rootid[find(obj.mjOBJ_BODY, "truck/truck")]]),
             sheet_mocap=int(m.body_mocapid[find(obj.mjOBJ_BODY, SHEET_BODY)]),
         )
-
-
-# ---------------------------------------------------------------- the truck's driver
-
-@dataclass(frozen=True)
-class TruckSpec:
-    """The toy truck's drive, from ``models/leader/truck.xml``'s custom numerics."""
-
-    top_speed_mps: float
-    drive_timeconst_s: float
-    steer_deg: float
-    wheelbase_m: float
-    throttle_pulse_hz: float
-    steer_pulse_hz: float
-    servo_timeconst_s: float
-
-    @classmethod
-    def from_physics(cls, physics: TwinPhysics) -> "TruckSpec":
-        names = cls.__dataclass_fields__
-        return cls(**{name: physics.numeric(f"truck/{name}") for name in names})
-
-
-@dataclass(frozen=True)
-class LeaderCommand:
-    """What the person at the truck's remote is doing: a mean speed and a turn."""
-
-    speed_mps: float = 0.0
-    """Mean speed reached by pulsing the binary throttle (negative: reverse)."""
-    turn_radius_m: float = math.inf
-    """Radius of the path, positive to the left, ``inf`` straight; reached by pulsing the binary steering."""
-
-
-def _on_time_s(t_s: float, hz: float, fraction: float) -> float:
-    """Time a pulse train (on for the first ``fraction`` of each ``1/hz`` period) has been on by ``t_s``."""
-    periods = t_s * hz
-    return (math.floor(periods) * fraction + min(periods % 1.0, fraction)) / hz
-
-
-def _pulse_share(t_s: float, dt_s: float, hz: float, fraction: float) -> float:
-    """Share of [t_s, t_s + dt_s] during which the pulse train is on."""
-    return (_on_time_s(t_s + dt_s, hz, fraction) - _on_time_s(t_s, hz, fraction)) / dt_s
-
-
-class LeaderDriver:
-    """Binary throttle (forward, off, back) and binary steering (left, straight, right).
-
-    The speed follows the throttle with a first-order lag (``drive_timeconst_s``), the
-    steering angle follows the servo command with ``servo_timeconst_s``, and the truck
-    moves as a kinematic bicycle. A mean speed or turn is reached by pulsing, as the
-    2019 driver had to (Section VII).
-    """
-
-    SUBSTEP_S = 0.01
-    """Integration step; the pulses are averaged exactly over each step."""
-
-    def __init__(self, spec: TruckSpec, pose: Pose2D) -> None:
-        self.spec = spec
-        self.x_m, self.y_m, self.yaw_rad = pose.x_m, pose.y_m, math.radians(pose.yaw_deg)
-        self.speed_mps = 0.0
-        self.steer_rad = 0.0
-
-    @property
-    def pose(self) -> Pose2D:
-        return Pose2D(self.x_m, self.y_m, math.degrees(self.yaw_rad))
-
-    def _controls(self, command: LeaderCommand, t_s: float, dt_s: float) -> tuple[float, float]:
-        """Mean throttle (-1..1) and steering angle over [t_s, t_s + dt_s] of the pulsed controls."""
-        spec = self.spec
-        fraction = min(abs(command.speed_mps) / spec.top_speed_mps, 1.0)
-        throttle = math.copysign(_pulse_share(t_s, dt_s, spec.throttle_pulse_hz, fraction), command.speed_mps)
-        max_steer = math.radians(spec.steer_deg)
-        curvature = 0.0 if math.isinf(command.turn_radius_m) else 1.0 / command.turn_radius_m
-        steer_fraction = min(abs(curvature) * spec.wheelbase_m / math.tan(max_steer), 1.0)
-        share = _pulse_share(t_s, dt_s, spec.steer_pulse_hz, steer_fraction)
-        return throttle, math.copysign(share, curvature) * max_steer
-
-    def step(self, program: Callable[[float], LeaderCommand], t_s: float, dt_s: float) -> None:
-        """Advance from ``t_s`` by ``dt_s``, following ``program(t) -> LeaderCommand``."""
-        spec = self.spec
-        n = max(1, round(dt_s / self.SUBSTEP_S))
-        h = dt_s / n
-        for i in range(n):
-            t = t_s + i * h
-            throttle, steer = self._controls(program(t), t, h)
-            self.speed_mps += (throttle * spec.top_speed_mps - self.speed_mps) * min(h / spec.drive_timeconst_s, 1.0)
-            self.steer_rad += (steer - self.steer_rad) * min(h / spec.servo_timeconst_s, 1.0)
-            yaw_rate = self.speed_mps * math.tan(self.steer_rad) / spec.wheelbase_m
-            self.x_m += self.speed_mps * math.cos(self.yaw_rad) * h
-            self.y_m += self.speed_mps * math.sin(self.yaw_rad) * h
-            self.yaw_rad += yaw_rate * h
-
-
-# ---------------------------------------------------------------- open-loop measurement
-
-@dataclass(frozen=True)
-class Motion:
-    """Steady open-loop motion of the follower under fixed duties (Section III's measurements)."""
-
-    speed_mps: float
-    """Speed of the chassis' centre over the measuring window."""
-    yaw_rate_dps: float
-    """Mean yaw rate, counter-clockwise positive."""
-    bumped: bool = False
-    """The bumper was found touching a wall or the furniture (checked at the start and end of each
-    twentieth of the window): the numbers are not free motion."""
-
-    @property
-    def turn_radius_m(self) -> float:
-        """Radius of the centre's path, positive turning left (counter-clockwise), ``inf`` straight."""
-        yaw_rate = math.radians(self.yaw_rate_dps)
-        return math.inf if abs(yaw_rate) < 1e-9 else self.speed_mps / yaw_rate
-
-
-ORIGIN = Pose2D(0.0, 0.0, 0.0)
-"""Where ``measure_motion`` starts by default: 1.9 m of floor ahead before the sofa."""
-
-
-def measure_motion(physics: TwinPhysics, duty_left: float, duty_right: float,
-                   *, settle_s: float = 1.5, measure_s: float = 2.0, start: Pose2D = ORIGIN) -> Motion:
-    """Start from rest at ``start``, hold the duties, and measure after ``settle_s`` for ``measure_s``."""
-    physics.reset()
-    physics.place_leader(Pose2D(-2.5, -2.0, 0.0))
-    physics.place_follower(start)
-    physics.set_command_latency(0.0)
-    physics.set_duties(duty_left, duty_right)
-    dt = physics.model.opt.timestep
-    physics.advance(round(settle_s / dt))
-    bumped = physics.follower_bumped()
-    first, yaws, path_m = physics.follower_pose(), [], 0.0
-    previous = first
-    chunks = 20
-    chunk_steps = max(1, round(measure_s / dt / chunks))
-    measured_s = chunks * chunk_steps * dt  # what was simulated, not what was asked for
-    for _ in range(chunks):
-        physics.advance(chunk_steps)
-        pose = physics.follower_pose()
-        path_m += math.hypot(pose.x_m - previous.x_m, pose.y_m - previous.y_m)
-        yaws.append(pose.yaw_deg)
-        bumped = bumped or physics.follower_bumped()
-        previous = pose
-    turned_deg = float(np.rad2deg(np.unwrap(np.deg2rad([first.yaw_deg] + yaws)))[-1] - first.yaw_deg)
-    return Motion(path_m / measured_s, turned_deg / measured_s, bumped)
