@@ -5,7 +5,7 @@
 Everything runs on one core (Mesa draws in the calling thread). "Previous" is the stepping
 before supply blocks (the supply solved before every 2 ms step, ``set_supply_block_steps(1)``)
 and the GL probe child, both kept, measured in the same run; the floor of the closed loop is
-``mj_step`` alone plus the render and the controller per frame.
+``mj_step`` alone plus the camera and the controller as timed inside the loop.
 """
 from __future__ import annotations
 
@@ -123,10 +123,25 @@ def circle_config() -> RunConfig:
     return RunConfig(get_scenario("circle"), preset("paper"), CameraConfig(rate_hz=CIRCLE_HZ))
 
 
-def frame_loop_s(config: RunConfig, block_steps: int) -> tuple[float, int]:
-    """Wall seconds and frames of ``ClosedLoop.frame`` over the run, the supply solved every ``block_steps``."""
+def _timed(parts: dict[str, float], part: str, method: Callable) -> Callable:
+    """``method``, adding its wall time to ``parts[part]``."""
+    def timed(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return method(*args, **kwargs)
+        finally:
+            parts[part] += time.perf_counter() - start
+    return timed
+
+
+def frame_loop_s(config: RunConfig, block_steps: int) -> tuple[float, int, dict[str, float]]:
+    """Wall seconds and frames of ``ClosedLoop.frame`` over the run, the supply solved every
+    ``block_steps``, and the seconds spent in the physics, the camera and the controller."""
     loop = ClosedLoop(config)
     loop.physics.set_supply_block_steps(block_steps)
+    parts = dict.fromkeys(("physics (advance)", "camera (render, exposure)", "controller (Follower.step)"), 0.0)
+    for (owner, name), part in zip(((loop.physics, "advance"), (loop.camera, "capture"), (loop.follower, "step")), parts):
+        setattr(owner, name, _timed(parts, part, getattr(owner, name)))
     frames = 0
     try:
         start = time.perf_counter()
@@ -135,7 +150,7 @@ def frame_loop_s(config: RunConfig, block_steps: int) -> tuple[float, int]:
             loop.frame(t_capture_s)
             t_capture_s = loop.clock.next_s()
             frames += 1
-        return time.perf_counter() - start, frames
+        return time.perf_counter() - start, frames, parts
     finally:
         loop.close()
 
@@ -207,15 +222,15 @@ def main() -> None:
     config = circle_config()
     duration_s = config.run_duration_s
     closed = max(run(config).summary["realtime_factor"] for _ in range(REPEATS))
-    new_s, frames = min(frame_loop_s(config, SUPPLY_BLOCK_STEPS) for _ in range(REPEATS))
-    old_s, _ = min(frame_loop_s(config, 1) for _ in range(REPEATS))
+    new_s, frames, loop_parts_s = min((frame_loop_s(config, SUPPLY_BLOCK_STEPS) for _ in range(REPEATS)),
+                                      key=lambda result: result[0])
+    old_s = min(frame_loop_s(config, 1)[0] for _ in range(REPEATS))
     step_us = physics_costs_us()
     render_ms, control_ms = frame_costs_ms()
     steps = round(duration_s / 0.002)
-    floor_s = steps * step_us["mj_step"] * 1e-6 + frames * (render_ms + control_ms) * 1e-3
-    loop_parts_s = {"MuJoCo": steps * step_us["mj_step"] * 1e-6, "render": frames * render_ms * 1e-3,
-                    "controller": frames * control_ms * 1e-3}
-    loop_parts_s["the rest: supply, truck, truth, Python"] = new_s - sum(loop_parts_s.values())
+    mujoco_s = steps * step_us["mj_step"] * 1e-6
+    floor_s = mujoco_s + loop_parts_s["camera (render, exposure)"] + loop_parts_s["controller (Follower.step)"]
+    loop_parts_s["the rest: truck, kinematics, truth, loop"] = new_s - sum(loop_parts_s.values())
     start = start_up_costs_s()
     process = process_costs_s()
     run_s, loop_s = process["twin run circle"], process["twin run circle, loop"]
@@ -230,6 +245,7 @@ def main() -> None:
              f"{_x(old_s, duration_s)} previous; floor {_x(floor_s, duration_s)}", ""),
         *(_row(f"    {name}", f"{1e3 * seconds:.0f} ms", f"{100 * seconds / new_s:.0f} % of the loop", "")
           for name, seconds in loop_parts_s.items()),
+        _row("      of the physics: mj_step alone", f"{1e3 * mujoco_s:.0f} ms", "", ""),
         _row("physics only (advance, circling)", _x(step_us["advance"] * 1e-6, 0.002),
              f"{_x(step_us['advance, previous'] * 1e-6, 0.002)} previous; floor "
              f"{_x(step_us['mj_step'] * 1e-6, 0.002)}", ""),
