@@ -183,3 +183,12 @@ def test_import_twin_does_nothing_and_mujoco_gl_set_means_no_probe():
     env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
     assert out.stdout.split() == ["False", "None", "osmesa"], out.stderr
+
+
+def test_the_twin_command_chooses_the_gl_backend_before_mujoco_loads(tmp_path):
+    """With MUJOCO_GL unset MuJoCo alone would bind GLFW, which cannot render headless."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    out = subprocess.run([sys.executable, "-m", "twin.cli", "run", "straight", "--quiet", "--duration", "0.5",
+                          "--out", str(tmp_path)], cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "telemetry.csv").is_file()

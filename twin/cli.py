@@ -171,10 +171,11 @@ def _list() -> None:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of ``twin``; returns the exit code."""
+    from twin.gl import NoGLBackend, choose_backend
+
+    choose_backend()  # before anything imports MuJoCo (the parser's commands and dm_control do)
     args = _parser().parse_args(argv)
     from dm_control.rl.control import PhysicsError
-
-    from twin.gl import NoGLBackend
 
     try:
         code = args.handler(args)
