@@ -11,7 +11,7 @@ import argparse
 import math
 from pathlib import Path
 
-from twin.sim import Pose2D
+from twin.physics import Pose2D
 
 
 def _start(text: str) -> Pose2D:

@@ -1,7 +1,7 @@
 """Replay a run's duties on the twin, open loop, and hold its yaw rate against the run's frames.
 
 The twin's follower starts at rest when the log's clock reads 0 and gets each logged frame's
-duties at the frame's logged time plus the command latency (``twin.sim.TwinPhysics``'s
+duties at the frame's logged time plus the command latency (``twin.physics.TwinPhysics``'s
 actuator delay), as the car's motors did; the twin's camera renders a frame at every logged
 time. ``calibration.odometry`` reads the yaw rate from the run's own frames and from the
 twin's, by the same estimator, and the twin's gyro gives its true rate. Nothing closes the
@@ -27,7 +27,7 @@ from controller.runlog import RecordedRun, load_run
 from controller.telemetry import format_value
 from twin.camera import CameraConfig, OnboardCamera
 from twin.physics_params import FollowerPhysics, model_physics
-from twin.sim import Pose2D, TwinPhysics
+from twin.physics import Pose2D, TwinPhysics
 from twin.world import WorldOptions
 
 START = Pose2D(-2.0, -1.6, 30.0)

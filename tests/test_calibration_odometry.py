@@ -1,7 +1,6 @@
 """calibration/odometry.py: yaw rate from onboard frames, against known rotations."""
 import math
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import cv2
 import numpy as np
 import pytest
@@ -11,7 +10,7 @@ from calibration.odometry import CameraGeometry, OdometryConfig, estimate_yaw
 from calibration.replay_duties import drive_logged_duties
 from controller.params import PerceptionParams
 from twin.camera import CameraConfig
-from twin.sim import ORIGIN
+from twin.open_loop import ORIGIN
 
 GEOMETRY = CameraGeometry.from_perception(PerceptionParams())
 

@@ -3,7 +3,6 @@ import csv
 import shutil
 from pathlib import Path
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import numpy as np
 import pytest
 

@@ -97,7 +97,6 @@ def test_every_params_reader_refuses_a_bad_car_table(tmp_path):
 
 
 def test_twin_run_refuses_a_bad_car_table_as_follower_car_does(tmp_path, capfd, caplog):
-    import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
     from controller.car.main import main as car_main
     from twin.cli import main as twin_main
     path = tmp_path / "car.toml"

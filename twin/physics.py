@@ -156,6 +156,10 @@ class TwinPhysics(mjcf.Physics):
         d.qvel[v:v + 6] = 0.0
         self.sync_kinematics()
 
+    def follower_yaw_rate_dps(self) -> float:
+        """Yaw rate of the chassis, counter-clockwise positive (its gyro's z)."""
+        return math.degrees(self.data.ptr.sensordata[self._index.gyro + 2])
+
     def follower_bumped(self) -> bool:
         """The follower's bumper touches a wall or the furniture now."""
         d, bumper = self.data.ptr, self._index.bumper
@@ -273,6 +277,8 @@ class _Index:
     camera: int
     ball: int
     bumper: int
+    gyro: int
+    """First sensordata entry of the chassis gyro."""
     truck_mocap: int
     sheet_mocap: int
 
@@ -296,6 +302,7 @@ class _Index:
             camera=find(obj.mjOBJ_CAMERA, CAMERA),
             ball=find(obj.mjOBJ_SITE, BALL_SITE),
             bumper=find(obj.mjOBJ_GEOM, "follower/bumper"),
+            gyro=int(m.sensor_adr[find(obj.mjOBJ_SENSOR, "follower/chassis_gyro")]),
             truck_mocap=int(m.body_mocapid[m.body_rootid[find(obj.mjOBJ_BODY, "truck/truck")]]),
             sheet_mocap=int(m.body_mocapid[find(obj.mjOBJ_BODY, SHEET_BODY)]),
         )
