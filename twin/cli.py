@@ -43,6 +43,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
     run.add_argument("--save-frames", action="store_true", help="also write frames.npz (camera, mask, frame) for python -m controller.replay")
     run.add_argument("--video", action="store_true", help="also write run.mp4 (implies --save-frames)")
+    run.add_argument("--set", action="append", default=[], metavar="AXIS=VALUE",
+                     help="set an axis of twin.axes, e.g. fault.drop_probability=0.1 or scene.light_level=0.7")
     _add_run_options(run)
     run.set_defaults(handler=_run)
     render = commands.add_parser("render", help="write run.mp4 of a finished run (needs its frames.npz)")
@@ -59,6 +61,9 @@ def _parser() -> argparse.ArgumentParser:
     from calibration.cli import add_commands  # drive, calibrate, camera-fit, motion-fit
 
     add_commands(commands)
+    from twin.sweep_cli import add_command as add_sweep  # twin sweep
+
+    add_sweep(commands)
     return parser
 
 
@@ -128,6 +133,10 @@ def _run(args: argparse.Namespace) -> None:
         params = dataclasses.replace(params, tracker=dataclasses.replace(params.tracker, enabled=False))
     config = RunConfig(scenario, params, camera, seed=args.seed, duration_s=args.duration,
                        save_frames=args.save_frames or args.video, physics=physics)
+    if args.set:
+        from twin.axes import apply_axes, parse_setting
+
+        config = apply_axes(config, dict(parse_setting(s) for s in args.set))
     result = _run_and_write(config, args.out, video=args.video, overhead_factor=args.overhead_factor,
                             progress=_progress(args))
     print(_one_line(result.summary))

@@ -14,6 +14,8 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from twin.faults import draw_faults
+
 Columns = Mapping[str, np.ndarray]
 
 BLIND_COLOR = "0.85"
@@ -49,6 +51,7 @@ def _panel(ax: Axes, cols: Columns, raw: str, kf: str, sigma: str, truth: str,
     if truth in cols:
         ax.plot(t, cols[truth], color="tab:green", lw=1.2, label="true")
     ax.axhline(target, ls="--", color="k", lw=0.8, label="desired")
+    draw_faults(ax, cols)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(label)
     ax.grid(True, alpha=0.3)

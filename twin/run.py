@@ -21,6 +21,8 @@ from controller.follower import Command, Follower
 from controller.params import Params, preset
 from controller.telemetry import TelemetryWriter, records_to_columns
 from twin.camera import CameraConfig, FrameClock, OnboardCamera
+from twin.faults import FAULT_COLUMNS, FaultConfig, FaultInjector
+from twin.look import LookConfig, apply_look
 from twin.physics_params import FollowerPhysics
 from twin.scenarios import Scenario
 from twin.sim import LeaderDriver, TruckSpec, TwinPhysics
@@ -44,13 +46,23 @@ class RunConfig:
     save_frames: bool = False
     physics: Optional[FollowerPhysics] = None
     """The follower's physical parameters (a params file's ``[twin]`` table); the model's own when None."""
+    look: LookConfig = field(default_factory=LookConfig)
+    """The room's light and the ball's colour (``twin.look``)."""
+    faults: FaultConfig = field(default_factory=FaultConfig)
+    """What goes wrong (``twin.faults``); a run with faults has the ``FAULT_COLUMNS`` too."""
 
     @property
     def run_duration_s(self) -> float:
         duration = self.scenario.duration_s if self.duration_s is None else self.duration_s
         if not duration > 0:
             raise ValueError(f"duration_s: must be > 0, got {duration!r}")
+        self.faults.check_times(duration)
         return duration
+
+    @property
+    def telemetry_extra_columns(self) -> tuple[str, ...]:
+        """The columns after the controller's: the truth, and the faults' when there are any."""
+        return TRUTH_COLUMNS + (FAULT_COLUMNS if self.faults.active else ())
 
 
 @dataclass
@@ -73,12 +85,17 @@ class ClosedLoop:
         if config.physics is not None:
             world = replace(world, physics=config.physics)
         self.physics = TwinPhysics.from_world(world)
+        if config.look.active:
+            apply_look(self.physics.model.ptr, config.look)
         self.physics.reset()
         self.physics.place_follower(scenario.follower_start)
         self.physics.place_leader(scenario.leader_start)
         self.physics.set_command_latency(config.camera.latency_s)
         self.driver = LeaderDriver(TruckSpec.from_physics(self.physics), scenario.leader_start)
-        clock_seed, noise_seed = np.random.SeedSequence(config.seed).spawn(2)
+        clock_seed, noise_seed, fault_seed = np.random.SeedSequence(config.seed).spawn(3)
+        self.faults = (FaultInjector(config.faults, np.random.default_rng(fault_seed), config.camera.latency_s,
+                                     self.physics.numeric("follower/battery_emf_v"))
+                       if config.faults.active else None)
         self.clock = FrameClock(config.camera.rate_hz, config.camera.jitter_s, np.random.default_rng(clock_seed))
         self.camera = OnboardCamera(self.physics.model.ptr, config.camera, np.random.default_rng(noise_seed))
         self.follower = Follower(config.params, keep_mask=config.save_frames)
@@ -103,13 +120,22 @@ class ClosedLoop:
         physics.hold_sheet(raised)
         physics.sync_kinematics()
 
+    def next_capture_s(self) -> float:
+        """The capture time of the next frame the camera delivers."""
+        if self.faults is None:
+            return self.clock.next_s()
+        return self.faults.next_capture_s(self.clock.next_s, self.config.run_duration_s)
+
     def frame(self, t_capture_s: float) -> tuple[Command, dict, np.ndarray]:
         """Run to ``t_capture_s`` and close the loop once: (command, truth, frame)."""
         self._advance_to(round(t_capture_s / self.timestep_s))
         t_s = self.t_s
         image = self.camera.capture(self.physics.data.ptr, t_s - self.t_prev_s)
         command = self.follower.step(image, t_s)
-        self.physics.set_duties(command.duty_left, command.duty_right)
+        duties = (command.duty_left, command.duty_right)
+        if self.faults is not None:
+            duties = self.faults.command(self.physics, t_s, *duties)
+        self.physics.set_duties(*duties)
         self.t_prev_s = t_s
         return command, self._truth(t_s), image
 
@@ -121,6 +147,7 @@ class ClosedLoop:
             "follower_x_m": follower.x_m, "follower_y_m": follower.y_m, "follower_yaw_deg": follower.yaw_deg,
             "leader_x_m": leader.x_m, "leader_y_m": leader.y_m, "leader_yaw_deg": leader.yaw_deg,
             "sheet_raised": self.config.scenario.sheet_raised(t_s),
+            **(self.faults.row() if self.faults is not None else {}),
         }
 
     def close(self) -> None:
@@ -150,7 +177,7 @@ class _Recording:
 
     def columns(self) -> dict[str, np.ndarray]:
         columns = records_to_columns(self.records)
-        columns.update({c: np.array([t[c] for t in self.truths]) for c in TRUTH_COLUMNS})
+        columns.update({c: np.array([t[c] for t in self.truths]) for c in self.truths[0]})
         return columns
 
 
@@ -162,10 +189,10 @@ def _loop(config: RunConfig, loop: ClosedLoop, writer: Optional[TelemetryWriter]
         from tqdm import tqdm
         bar = tqdm(total=round(duration_s, 2), unit="sim s", desc=config.scenario.name, leave=False)
     try:
-        t_capture_s = loop.clock.next_s()
+        t_capture_s = loop.next_capture_s()
         while t_capture_s <= duration_s:
             command, truth, image = loop.frame(t_capture_s)
-            t_capture_s = loop.clock.next_s()
+            t_capture_s = loop.next_capture_s()
             recording.add(command, truth, image, config.save_frames)
             if writer is not None:
                 writer.write(command.record, truth)
@@ -190,7 +217,7 @@ def run(config: RunConfig, out_dir: Optional[Path] = None, *, progress: bool = F
     if out_dir is not None:
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
-        writer = TelemetryWriter(out_dir / "telemetry.csv", TRUTH_COLUMNS, flush_every_row=False)
+        writer = TelemetryWriter(out_dir / "telemetry.csv", config.telemetry_extra_columns, flush_every_row=False)
     start = time.perf_counter()
     try:
         recording = _loop(config, loop, writer, progress)

@@ -1,0 +1,174 @@
+"""``twin sweep``: the cells of a spec run on Ray actors, each result appended as its cell finishes.
+
+``ray.init()`` starts a local cluster with one worker per core (``workers`` caps it);
+``address="auto"`` or ``"HOST:PORT"`` joins a running cluster (``ray start --head`` on one machine,
+``ray start --address HEAD:PORT`` on the others), every machine with this package installed.
+One ``CellRunner`` actor per worker imports MuJoCo, picks the OpenGL backend and keeps its
+process, caches and EGL context for all its cells. A cell is ``twin.run.run`` of
+``twin.axes.run_config(cell.axes)``, exactly what ``twin run`` makes of the same choices; its
+folder (``runs/KEY/``: telemetry.csv, summary.json) is kept with ``keep_runs`` or when it fails.
+A cell that raises is a ``failed`` row with its error; a worker that dies is restarted and its
+cell retried (``MAX_ATTEMPTS`` in all) before the cell is recorded as failed.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import shutil
+import socket
+import sys
+import time
+from collections import deque
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+from typing import Any, Optional
+
+import twin  # noqa: F401  (picks the OpenGL backend, which the workers inherit, before MuJoCo loads)
+from twin.results import SUMMARY_COLUMNS, ResultsStore, axis_type, columns_for
+from twin.sweep_spec import Cell, SweepSpec
+
+MAX_ATTEMPTS = 2
+"""Runs of a cell whose worker dies before it is recorded as failed."""
+RUNS_DIR = "runs"
+
+
+def _versions() -> dict[str, str]:
+    import mujoco
+    import ray
+
+    return {"version_follower_twin": metadata.version("follower-twin"), "version_mujoco": mujoco.__version__,
+            "version_ray": ray.__version__}
+
+
+def _first_line(err: BaseException) -> str:
+    text = str(err).strip().splitlines()
+    return f"{type(err).__name__}: {text[0] if text else ''}".rstrip(": ")
+
+
+def cell_row(cell: Cell) -> dict[str, Any]:
+    """The columns of a cell's row that the spec decides."""
+    return {"cell": cell.index, "test": cell.test, "sample": cell.sample, "key": cell.key, **cell.axes}
+
+
+class CellRunner:
+    """Runs cells one after another in one process (a Ray actor, or in-process)."""
+
+    def __init__(self, runs_dir: str, keep_runs: bool) -> None:
+        from twin.run import run
+
+        self._run = run
+        self.runs_dir = Path(runs_dir)
+        self.keep_runs = keep_runs
+        self.worker = f"{socket.gethostname()}:{os.getpid()}"
+        self.versions = _versions()
+
+    def run_cell(self, cell: Cell) -> dict[str, Any]:
+        """The cell's row: its summary and outcomes, or ``failed`` with the error."""
+        from twin.axes import run_config
+        from twin.outcomes import outcomes
+
+        row = {**cell_row(cell), "worker": self.worker, **self.versions}
+        out_dir = self.runs_dir / cell.key
+        try:
+            result = self._run(run_config(cell.axes), out_dir)
+            numbers = {**result.summary, **outcomes(result.columns)}
+            row.update(status="ok", **{k: numbers.get(k) for k in SUMMARY_COLUMNS})
+        except Exception as err:  # recorded in the row; the folder stays for a look
+            row.update(status="failed", error=_first_line(err))
+            return row
+        if not self.keep_runs:
+            shutil.rmtree(out_dir, ignore_errors=True)
+        return row
+
+
+@dataclass(frozen=True)
+class SweepReport:
+    cells: int
+    ran: int
+    skipped: int
+    failed: int
+    workers: int
+    ray_start_s: float
+    wall_s: float
+    """From the first cell submitted to the last row written (Ray's start-up not included)."""
+
+
+def _progress_bar(total: int, done: int, name: str, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=done, unit="run", desc=name, disable=not enabled, file=sys.stderr,
+                smoothing=0.1)
+
+
+def _start_ray(address: Optional[str], workers: Optional[int]) -> tuple[int, float]:
+    """Start or join Ray; (workers to use, seconds it took)."""
+    import ray
+
+    start = time.perf_counter()
+    if address is None:
+        ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, log_to_driver=False,
+                 logging_level=logging.WARNING)
+    else:
+        try:
+            ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING)
+        except (ConnectionError, ValueError, RuntimeError) as err:
+            raise ValueError(f"--address {address}: cannot join the Ray cluster ({_first_line(err)})") from None
+    cpus = int(ray.cluster_resources().get("CPU", 1))
+    return max(1, min(workers or cpus, cpus)), time.perf_counter() - start
+
+
+def run_sweep(spec: SweepSpec, out_dir: Path, *, address: Optional[str] = None, workers: Optional[int] = None,
+              resume: bool = False, keep_runs: bool = False, progress: bool = False) -> SweepReport:
+    """Run the cells of ``spec`` not yet in ``out_dir``'s results; rows are written as cells finish."""
+    import ray
+    from ray.exceptions import RayActorError
+
+    if workers is not None and workers < 1:
+        raise ValueError(f"--workers: must be >= 1, got {workers}")
+    names = list(dict.fromkeys(n for c in spec.cells for n in c.axes))
+    columns = columns_for({n: axis_type(c.axes.get(n) for c in spec.cells) for n in names})
+    store = ResultsStore(out_dir, columns, resume=resume)
+    done = store.done_keys
+    todo = deque((cell, 1) for cell in spec.cells if cell.key not in done)
+    skipped = len(spec.cells) - len(todo)
+    if not todo:
+        return SweepReport(len(spec.cells), 0, skipped, 0, 0, 0.0, 0.0)
+    n_workers, ray_start_s = _start_ray(address, workers)
+    failed = 0
+    try:
+        remote = ray.remote(num_cpus=1, max_restarts=-1, max_task_retries=0)(CellRunner)
+        runs_dir = str((Path(out_dir) / RUNS_DIR).resolve())
+        actors = [remote.remote(runs_dir, keep_runs) for _ in range(min(n_workers, len(todo)))]
+        start = time.perf_counter()
+        in_flight: dict[Any, tuple[int, Cell, int]] = {}
+
+        def submit(actor: int) -> None:
+            cell, attempt = todo.popleft()
+            in_flight[actors[actor].run_cell.remote(cell)] = (actor, cell, attempt)
+
+        for actor in range(len(actors)):
+            submit(actor)
+        with _progress_bar(len(spec.cells), skipped, spec.name, progress) as bar:
+            while in_flight:
+                (ref,), _ = ray.wait(list(in_flight), num_returns=1)
+                actor, cell, attempt = in_flight.pop(ref)
+                try:
+                    row = ray.get(ref)
+                except RayActorError as err:  # the worker died; Ray restarts it
+                    if attempt < MAX_ATTEMPTS:
+                        todo.appendleft((cell, attempt + 1))
+                        submit(actor)
+                        continue
+                    row = {**cell_row(cell), "status": "failed",
+                           "error": f"the worker died {attempt} times: {_first_line(err)}"}
+                row["attempts"] = attempt
+                failed += row["status"] != "ok"
+                store.add(row)
+                bar.update(1)
+                if todo:
+                    submit(actor)
+        wall_s = time.perf_counter() - start
+    finally:
+        ray.shutdown()
+    return SweepReport(len(spec.cells), len(spec.cells) - skipped, skipped, failed, len(actors), ray_start_s, wall_s)

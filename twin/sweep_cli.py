@@ -1,0 +1,47 @@
+"""The ``twin sweep`` command: parse, run the sweep, write the summary (and claims), print one line.
+
+    twin sweep sweeps/fig5_claims.toml --out out/claims
+    twin sweep spec.toml --address auto --resume
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def add_command(commands: argparse._SubParsersAction) -> None:
+    """Register ``twin sweep``."""
+    sweep = commands.add_parser("sweep", help="many runs over seeds, params, randomisation and faults, on Ray")
+    sweep.add_argument("spec", type=Path, help="the sweep spec (TOML), e.g. sweeps/fig5_claims.toml")
+    sweep.add_argument("--out", type=Path, help="output folder (default out/sweep-SPECNAME)")
+    sweep.add_argument("--address", help="join a running Ray cluster: auto or HOST:PORT (default: a local one)")
+    sweep.add_argument("--workers", type=int, help="workers (default: one per core of the cluster)")
+    sweep.add_argument("--resume", action="store_true", help="skip the cells already in OUT/results.csv")
+    sweep.add_argument("--keep-runs", action="store_true", help="keep every run's folder in OUT/runs/KEY (failed ones are always kept)")
+    sweep.add_argument("--group-by", help="comma-separated axes of summary.md (default: the swept ones)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep.set_defaults(handler=_sweep)
+
+
+def _sweep(args: argparse.Namespace) -> None:
+    from twin.aggregate import write_summary
+    from twin.claims import write_claims
+    from twin.sweep import run_sweep
+    from twin.sweep_spec import load_spec
+
+    spec = load_spec(args.spec)
+    out = args.out or Path("out") / f"sweep-{spec.name}"
+    report = run_sweep(spec, out, address=args.address, workers=args.workers, resume=args.resume,
+                       keep_runs=args.keep_runs, progress=not args.quiet and sys.stderr.isatty())
+    from twin.results import read_results
+
+    table = read_results(out)
+    axes = args.group_by.split(",") if args.group_by else list(spec.swept)
+    written = write_summary(table, axes, out)
+    if spec.claims:
+        written.append(write_claims(table, spec.claims, out / "claims.md"))
+    print(f"{report.cells} cells: {report.ran} run ({report.failed} failed), {report.skipped} already done; "
+          f"{report.wall_s:.1f} s on {report.workers} workers after {report.ray_start_s:.1f} s of Ray start-up")
+    print(f"wrote {out / 'results.parquet'}, {out / 'results.csv'}, " + ", ".join(str(p) for p in written[:2])
+          + (f", {written[-1]}" if spec.claims else ""))
