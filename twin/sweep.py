@@ -107,7 +107,7 @@ def _start_ray(address: Optional[str], workers: Optional[int]) -> tuple[int, flo
 
     start = time.perf_counter()
     if address is None:
-        ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, log_to_driver=False,
+        ray.init(address="local", num_cpus=workers or os.cpu_count(), include_dashboard=False, log_to_driver=False,
                  logging_level=logging.WARNING)
     else:
         try:

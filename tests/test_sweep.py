@@ -1,0 +1,174 @@
+"""twin/sweep.py on Ray: a 2-worker sweep, its runs equal to `twin run`'s, kill -9 and --resume, a cluster."""
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
+import pyarrow.parquet as pq
+import pytest
+
+from twin.cli import main
+from twin.results import reproducible
+from twin.sweep_spec import load_spec
+
+SPEC = """
+name = "small"
+seeds = 2
+duration_s = 2.0
+[[test]]
+name = "on"
+scenario = "straight"
+[[test]]
+name = "off-faulty"
+scenario = "straight"
+kalman = false
+fault.drop_probability = 0.2
+fault.stall_start_s = 0.8
+fault.stall_duration_s = 0.4
+[[test]]
+name = "too-short"
+scenario = "straight"
+duration_s = 0.01
+[randomize]
+seed = 3
+scene.light_level = [0.7, 1.3]
+camera.latency_s = [0.05, 0.15]
+"""
+
+
+@pytest.fixture(scope="module")
+def spec_path(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("spec") / "small.toml"
+    path.write_text(SPEC)
+    return path
+
+
+@pytest.fixture(scope="module")
+def swept(spec_path, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("sweep") / "out"
+    assert main(["sweep", str(spec_path), "--out", str(out), "--workers", "2", "--keep-runs", "--quiet"]) == 0
+    return out
+
+
+def test_a_two_worker_sweep_records_every_cell_and_the_failed_one_with_its_error(swept, spec_path):
+    rows = pq.read_table(swept / "results.parquet").to_pylist()
+    spec = load_spec(spec_path)
+    assert [r["key"] for r in rows] == [c.key for c in spec.cells] and len(rows) == 6
+    failed = [r for r in rows if r["status"] == "failed"]
+    assert [r["test"] for r in failed] == ["too-short"] * 2
+    assert all("shorter than the first frame interval" in r["error"] for r in failed)
+    assert all((swept / "runs" / r["key"]).is_dir() for r in failed)  # kept for a look
+    ok = [r for r in rows if r["status"] == "ok"]
+    assert len({r["worker"] for r in rows}) == 2  # both actors ran cells
+    for row in ok:
+        summary = json.loads((swept / "runs" / row["key"] / "summary.json").read_text())
+        assert row["mean_range_m"] == summary["mean_range_m"] and row["frames"] == summary["frames"]
+        assert row["scene.light_level"] != 1.0 and 0.7 <= row["scene.light_level"] <= 1.3
+    csv_lines = (swept / "results.csv").read_text().splitlines()
+    assert len(csv_lines) == 1 + len(rows)
+    md = (swept / "summary.md").read_text()
+    assert "## by test" in md and "| on | 2 |" in md and (swept / "plots" / "test.png").is_file()
+
+
+def _run_args(axes: dict) -> list[str]:
+    args = ["run", axes["scenario"], "--seed", str(axes["seed"]), "--duration", str(axes["duration_s"]),
+            "--preset", axes["preset"]]
+    args += [] if axes["kalman"] else ["--no-kalman"]
+    for name, value in axes.items():
+        if "." in name:
+            args += ["--set", f"{name}={json.dumps(value)}"]
+    return args
+
+
+def test_a_cells_telemetry_is_byte_identical_to_twin_run_of_its_config(swept, spec_path, tmp_path):
+    cells = [c for c in load_spec(spec_path).cells if c.test == "off-faulty"][:1]
+    for cell in cells:
+        assert main(_run_args(cell.axes) + ["--out", str(tmp_path / cell.key), "--quiet"]) == 0
+        ours = (swept / "runs" / cell.key / "telemetry.csv").read_bytes()
+        assert ours == (tmp_path / cell.key / "telemetry.csv").read_bytes()
+        header = ours.splitlines()[0].decode()
+        assert "fault_dropped_frames" in header  # the faults show in the telemetry
+
+
+def _wait_for_rows(path: Path, rows: int, proc: subprocess.Popen, timeout_s: float = 90.0) -> None:
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if path.exists() and path.read_text().count("\n") >= rows + 1:
+            return
+        if proc.poll() is not None:
+            pytest.fail(f"the sweep ended before {rows} rows: {proc.stderr.read().decode()[-500:]}")
+        time.sleep(0.05)
+    pytest.fail(f"no {rows} rows in {path} after {timeout_s} s")
+
+
+def _kill_group(proc: subprocess.Popen, sig: int = signal.SIGKILL) -> None:
+    try:
+        os.killpg(proc.pid, sig)
+    except ProcessLookupError:
+        pass
+
+
+def test_kill_9_then_resume_gives_the_uninterrupted_table(swept, spec_path, tmp_path):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "twin.cli", "sweep", str(spec_path), "--out", str(out),
+                             "--workers", "2", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    try:
+        _wait_for_rows(out / "results.csv", 2, proc)
+    finally:
+        _kill_group(proc)
+        proc.wait(timeout=30)
+    done = (out / "results.csv").read_text().count("\n") - 1
+    assert 2 <= done < 6
+    with open(out / "results.csv", "a") as file:  # a row torn by the kill
+        file.write("7,on,0,abc")
+    assert main(["sweep", str(spec_path), "--out", str(out), "--workers", "2", "--resume", "--quiet"]) == 0
+    resumed = pq.read_table(out / "results.parquet")
+    assert reproducible(resumed) == reproducible(pq.read_table(swept / "results.parquet"))
+    assert (out / "results.csv").read_text().count("\n") == 1 + 6
+
+
+def test_an_existing_sweep_needs_resume(swept, spec_path, capfd):
+    assert main(["sweep", str(spec_path), "--out", str(swept), "--quiet"]) == 2
+    assert "pass --resume" in capfd.readouterr().err
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_the_cluster_path_joins_a_head_on_loopback(spec_path, tmp_path):
+    port = _free_port()
+    ray = Path(sys.executable).with_name("ray")
+    head = subprocess.Popen([str(ray), "start", "--head", "--port", str(port), "--node-ip-address", "127.0.0.1",
+                             "--num-cpus", "2", "--include-dashboard=false", "--disable-usage-stats", "--block"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        end = time.monotonic() + 60
+        while subprocess.run([str(ray), "status", "--address", f"127.0.0.1:{port}"],
+                             capture_output=True).returncode != 0:
+            assert time.monotonic() < end and head.poll() is None, "the Ray head did not come up"
+            time.sleep(0.5)
+        spec = tmp_path / "one.toml"
+        spec.write_text('seeds = 2\nduration_s = 1.5\n[[test]]\nscenario = "straight"\n')
+        out = tmp_path / "cluster"
+        assert main(["sweep", str(spec), "--out", str(out), "--address", f"127.0.0.1:{port}", "--quiet"]) == 0
+        rows = pq.read_table(out / "results.parquet").to_pylist()
+        assert [r["status"] for r in rows] == ["ok", "ok"] and {r["seed"] for r in rows} == {0, 1}
+    finally:  # the head and everything it started, by its process group (not `ray stop`: other clusters live)
+        _kill_group(head, signal.SIGTERM)
+        try:
+            head.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            pass
+        _kill_group(head)
+        head.wait(timeout=15)
+    shutil.rmtree(out, ignore_errors=True)
