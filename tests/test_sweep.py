@@ -1,4 +1,5 @@
-"""twin/sweep.py on Ray: a 2-worker sweep, its runs equal to `twin run`'s, kill -9 and --resume, a cluster."""
+"""twin/sweep.py on Ray: a 2-worker sweep, its runs equal to `twin run`'s, a dead worker, kill -9 and --resume, a cluster."""
+import csv
 import json
 import os
 import shutil
@@ -6,6 +7,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -51,8 +53,24 @@ def spec_path(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def swept(spec_path, tmp_path_factory) -> Path:
+    """The sweep, one of its workers killed (by its pid) once the first row is in."""
     out = tmp_path_factory.mktemp("sweep") / "out"
+    killed = []
+
+    def kill_a_worker() -> None:
+        end = time.monotonic() + 120
+        while time.monotonic() < end and not _rows(out / "results.csv"):
+            time.sleep(0.02)
+        if _rows(out / "results.csv"):
+            pid = int(_rows(out / "results.csv")[0]["worker"].rsplit(":", 1)[1])
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+
+    watcher = threading.Thread(target=kill_a_worker, daemon=True)
+    watcher.start()
     assert main(["sweep", str(spec_path), "--out", str(out), "--workers", "2", "--keep-runs", "--quiet"]) == 0
+    watcher.join()
+    assert killed
     return out
 
 
@@ -65,7 +83,9 @@ def test_a_two_worker_sweep_records_every_cell_and_the_failed_one_with_its_error
     assert all("shorter than the first frame interval" in r["error"] for r in failed)
     assert all((swept / "runs" / r["key"]).is_dir() for r in failed)  # kept for a look
     ok = [r for r in rows if r["status"] == "ok"]
-    assert len({r["worker"] for r in rows}) == 2  # both actors ran cells
+    assert len({r["worker"] for r in rows}) == 3  # both actors ran cells, one of them restarted
+    retried = [r for r in rows if r["attempts"] == 2]
+    assert len(retried) == 1 and retried[0]["status"] == "ok"  # its worker died, the cell ran again
     for row in ok:
         summary = json.loads((swept / "runs" / row["key"] / "summary.json").read_text())
         assert row["mean_range_m"] == summary["mean_range_m"] and row["frames"] == summary["frames"]
@@ -96,15 +116,23 @@ def test_a_cells_telemetry_is_byte_identical_to_twin_run_of_its_config(swept, sp
         assert "fault_dropped_frames" in header  # the faults show in the telemetry
 
 
-def _wait_for_rows(path: Path, rows: int, proc: subprocess.Popen, timeout_s: float = 90.0) -> None:
+def _rows(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    lines = path.read_text().splitlines(keepends=True)
+    return list(csv.DictReader(line for line in lines if line.endswith("\n")))
+
+
+def _wait_for(path: Path, proc: subprocess.Popen, done, timeout_s: float = 90.0) -> list[dict]:
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
-        if path.exists() and path.read_text().count("\n") >= rows + 1:
-            return
+        rows = _rows(path)
+        if done(rows):
+            return rows
         if proc.poll() is not None:
-            pytest.fail(f"the sweep ended before {rows} rows: {proc.stderr.read().decode()[-500:]}")
+            pytest.fail(f"the sweep ended early: {proc.stderr.read().decode()[-500:]}")
         time.sleep(0.05)
-    pytest.fail(f"no {rows} rows in {path} after {timeout_s} s")
+    pytest.fail(f"{path} did not get the rows expected in {timeout_s} s")
 
 
 def _kill_group(proc: subprocess.Popen, sig: int = signal.SIGKILL) -> None:
@@ -120,18 +148,18 @@ def test_kill_9_then_resume_gives_the_uninterrupted_table(swept, spec_path, tmp_
                              "--workers", "2", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             start_new_session=True)
     try:
-        _wait_for_rows(out / "results.csv", 2, proc)
+        _wait_for(out / "results.csv", proc, lambda rows: len(rows) >= 2)
     finally:
         _kill_group(proc)
         proc.wait(timeout=30)
-    done = (out / "results.csv").read_text().count("\n") - 1
+    done = len(_rows(out / "results.csv"))
     assert 2 <= done < 6
     with open(out / "results.csv", "a") as file:  # a row torn by the kill
         file.write("7,on,0,abc")
     assert main(["sweep", str(spec_path), "--out", str(out), "--workers", "2", "--resume", "--quiet"]) == 0
     resumed = pq.read_table(out / "results.parquet")
     assert reproducible(resumed) == reproducible(pq.read_table(swept / "results.parquet"))
-    assert (out / "results.csv").read_text().count("\n") == 1 + 6
+    assert len(_rows(out / "results.csv")) == 6
 
 
 def test_an_existing_sweep_needs_resume(swept, spec_path, capfd):

@@ -35,8 +35,9 @@ SUMMARY_COLUMNS = {
 }
 """The numbers of ``summary.json`` and ``twin.outcomes`` a row keeps (others a summary has are left out)."""
 VERSION_COLUMNS = {"version_follower_twin": str, "version_mujoco": str, "version_ray": str}
-TIMING_COLUMNS = ("wall_s", "realtime_factor", "worker")
-"""Columns that differ between two sweeps of the same spec (everything else is reproducible)."""
+HOW_RUN_COLUMNS = ("wall_s", "realtime_factor", "worker", "attempts")
+"""Columns that say how a sweep ran (clock, process, retries), not what it ran: they differ between two
+sweeps of the same spec, everything else is reproducible."""
 _ARROW = {int: pa.int64(), float: pa.float64(), bool: pa.bool_(), str: pa.string()}
 
 
@@ -155,6 +156,6 @@ def read_results(out_dir: Path) -> pa.Table:
     return pq.read_table(path)
 
 
-def reproducible(table: pa.Table, drop: Optional[Iterable[str]] = TIMING_COLUMNS) -> list[dict[str, Any]]:
-    """The rows without the timing columns: equal for two sweeps of the same spec."""
+def reproducible(table: pa.Table, drop: Optional[Iterable[str]] = HOW_RUN_COLUMNS) -> list[dict[str, Any]]:
+    """The rows without ``HOW_RUN_COLUMNS``: equal for two sweeps of the same spec."""
     return table.drop_columns([c for c in (drop or ()) if c in table.column_names]).to_pylist()

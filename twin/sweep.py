@@ -7,8 +7,8 @@ One ``CellRunner`` actor per worker imports MuJoCo, picks the OpenGL backend and
 process, caches and EGL context for all its cells. A cell is ``twin.run.run`` of
 ``twin.axes.run_config(cell.axes)``, exactly what ``twin run`` makes of the same choices; its
 folder (``runs/KEY/``: telemetry.csv, summary.json) is kept with ``keep_runs`` or when it fails.
-A cell that raises is a ``failed`` row with its error; a worker that dies is restarted and its
-cell retried (``MAX_ATTEMPTS`` in all) before the cell is recorded as failed.
+A cell that raises is a ``failed`` row with its error; a worker that dies is replaced and its
+cell retried on a new one (``MAX_ATTEMPTS`` runs in all) before the cell is recorded as failed.
 """
 from __future__ import annotations
 
@@ -137,7 +137,7 @@ def run_sweep(spec: SweepSpec, out_dir: Path, *, address: Optional[str] = None, 
     n_workers, ray_start_s = _start_ray(address, workers)
     failed = 0
     try:
-        remote = ray.remote(num_cpus=1, max_restarts=-1, max_task_retries=0)(CellRunner)
+        remote = ray.remote(num_cpus=1, max_restarts=0, max_task_retries=0)(CellRunner)
         runs_dir = str((Path(out_dir) / RUNS_DIR).resolve())
         actors = [remote.remote(runs_dir, keep_runs) for _ in range(min(n_workers, len(todo)))]
         start = time.perf_counter()
@@ -155,7 +155,9 @@ def run_sweep(spec: SweepSpec, out_dir: Path, *, address: Optional[str] = None, 
                 actor, cell, attempt = in_flight.pop(ref)
                 try:
                     row = ray.get(ref)
-                except RayActorError as err:  # the worker died; Ray restarts it
+                except RayActorError as err:  # the worker died: a new one takes its place
+                    ray.kill(actors[actor], no_restart=True)
+                    actors[actor] = remote.remote(runs_dir, keep_runs)
                     if attempt < MAX_ATTEMPTS:
                         todo.appendleft((cell, attempt + 1))
                         submit(actor)
