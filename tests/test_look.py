@@ -1,0 +1,62 @@
+"""twin/look.py: the room's light and the ball's colour, written into the compiled model and seen by the camera."""
+import colorsys
+
+import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
+import mujoco
+import numpy as np
+import pytest
+
+from twin.camera import CameraConfig, OnboardCamera
+from twin.look import LookConfig, apply_look
+from twin.sim import Pose2D, TwinPhysics
+
+
+@pytest.fixture()
+def physics():
+    physics = TwinPhysics.from_world()
+    physics.place_follower(Pose2D(-0.59, -1.1, 0.0))
+    physics.place_leader(Pose2D(0.3, -1.1, 0.0))
+    physics.sync_kinematics()
+    return physics
+
+
+def _ball(model):
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_MATERIAL, "truck/ball_yellow")
+
+
+def test_light_level_and_tint_scale_the_lights_by_hand_worked_factors(physics):
+    model = physics.model.ptr
+    light = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_LIGHT, "ceiling")
+    before, head = model.light_diffuse[light].copy(), np.array(model.vis.headlight.ambient)
+    apply_look(model, LookConfig(light_level=0.5, light_red_gain=1.2, light_blue_gain=0.8))
+    assert model.light_diffuse[light] == pytest.approx(before * [0.6, 0.5, 0.4])  # 0.30 0.30 0.28 in room.xml
+    assert np.array(model.vis.headlight.ambient) == pytest.approx(head * [0.6, 0.5, 0.4])
+
+
+def test_ball_hue_turns_and_brightness_scales_its_value(physics):
+    model = physics.model.ptr
+    rgba = model.mat_rgba[_ball(model)].copy()
+    apply_look(model, LookConfig(ball_hue_shift_deg=360.0))
+    assert model.mat_rgba[_ball(model)] == pytest.approx(rgba, abs=1e-6)
+    apply_look(model, LookConfig(ball_hue_shift_deg=30.0, ball_brightness=0.5))
+    h0, s0, v0 = colorsys.rgb_to_hsv(*rgba[:3])
+    h1, s1, v1 = colorsys.rgb_to_hsv(*model.mat_rgba[_ball(model), :3])
+    assert (h1 - h0) % 1.0 == pytest.approx(30 / 360, abs=1e-5) and v1 == pytest.approx(v0 / 2) and s1 == pytest.approx(s0)
+
+
+def test_half_the_light_renders_the_room_half_as_bright_before_the_exposure(physics):
+    camera = OnboardCamera(physics.model.ptr, CameraConfig(), np.random.default_rng(0))
+    try:
+        bright = np.median(camera.radiance(physics.data.ptr))
+        apply_look(physics.model.ptr, LookConfig(light_level=0.5))
+        dim = np.median(camera.radiance(physics.data.ptr))
+    finally:
+        camera.close()
+    assert dim == pytest.approx(bright / 2, abs=1.0)  # the walls and floor: lit, not emissive
+
+
+def test_bad_look_values_are_named():
+    with pytest.raises(ValueError, match="scene.light_level: must be >= 0"):
+        LookConfig(light_level=-1.0)
+    with pytest.raises(ValueError, match="scene.ball_brightness: expected a finite number"):
+        LookConfig(ball_brightness=float("nan"))
