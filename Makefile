@@ -29,6 +29,7 @@ test: gl
 bench: gl
 	$(BIN)/python -m controller.bench
 	$(BIN)/python -m twin.bench
+	$(BIN)/python -m twin.sweep_bench
 	$(BIN)/python -m calibration.bench
 
 clean:

@@ -107,6 +107,7 @@ def _start_ray(address: Optional[str], workers: Optional[int]) -> tuple[int, flo
 
     start = time.perf_counter()
     if address is None:
+        os.environ.setdefault("RAY_worker_niceness", "0")  # Ray nices workers to 15: as twin run, unless told
         ray.init(address="local", num_cpus=workers or os.cpu_count(), include_dashboard=False, log_to_driver=False,
                  logging_level=logging.WARNING)
     else:
