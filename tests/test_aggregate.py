@@ -6,7 +6,7 @@ import pyarrow as pa
 import pytest
 
 from twin.aggregate import bootstrap_mean, group, newcombe, wilson, write_summary
-from twin.claims import write_claims
+from twin.claims import check_claims, write_claims
 from twin.outcomes import BUMP_DISTANCE_M, outcomes
 from twin.results import ResultsStore, columns_for, reproducible
 
@@ -107,5 +107,8 @@ def test_claims_state_their_verdicts(tmp_path):
     text = write_claims(_table(rows), claims, tmp_path / "claims.md").read_text()
     assert text.count("**supported**") == 2 and text.count("**contradicted**") == 1
     assert "found_again in 9 of 10 runs" in text and "+0.100 [+0.100, +0.100]" in text
-    with pytest.raises(ValueError, match="claims.claim\\[0\\].kind"):
-        write_claims(_table(rows), {"claim": [{"kind": "vibes"}]}, tmp_path / "x.md")
+    for bad, phrase in [({"kind": "vibes"}, r"claims.claim\[0\].kind"),
+                        ({"kind": "mean", "outcome": "nope", "tests": ["on"]}, "outcome: 'nope' is not a results"),
+                        ({"kind": "rate", "outcome": "rms", "tests": ["on", "of"]}, "no test named 'of'")]:
+        with pytest.raises(ValueError, match=phrase):
+            check_claims({"claim": [bad]}, {"on", "off"}, set(rows[0]))

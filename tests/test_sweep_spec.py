@@ -106,3 +106,22 @@ def test_twin_run_set_parses_toml_values_and_refuses_unknown_axes():
         parse_setting("fault.drop_probability")
     with pytest.raises(ValueError, match="--set seed: use twin run's own option"):
         parse_setting("seed=3")
+
+
+def test_a_claim_on_an_unknown_test_is_refused_before_any_run(tmp_path, capfd):
+    path = tmp_path / "claims.toml"
+    path.write_text('[[test]]\nname = "a"\nscenario = "straight"\n[[claims.claim]]\nkind = "mean"\n'
+                    'outcome = "mean_range_m"\ntests = ["b"]\n')
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capfd.readouterr().err
+    assert err.count("\n") == 1 and "claims.claim[0].tests: no test named 'b'" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_shipped_fig5_spec_has_five_tests_of_50_seeds_and_three_claims():
+    from tests.conftest import REPO
+    from twin.sweep_spec import load_spec
+
+    spec = load_spec(REPO / "sweeps" / "fig5_claims.toml")
+    assert len(spec.cells) == 250 and len({c.test for c in spec.cells}) == 5
+    assert len(spec.claims["claim"]) == 3

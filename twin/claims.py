@@ -25,6 +25,26 @@ from twin.aggregate import Estimate, bootstrap_mean, newcombe, wilson
 KINDS = ("rate", "mean_difference", "mean")
 
 
+def check_claims(claims: dict[str, Any], tests: set[str], columns: set[str]) -> None:
+    """``ValueError`` naming the key of a ``[claims]`` table that cannot be computed (before any run)."""
+    entries = claims.get("claim", [])
+    if not isinstance(entries, list) or not entries or not all(isinstance(c, dict) for c in entries):
+        raise ValueError("claims.claim: expected one or more [[claims.claim]] tables")
+    for i, claim in enumerate(entries):
+        where, kind = f"claims.claim[{i}]", claim.get("kind")
+        if kind not in KINDS:
+            raise ValueError(f"{where}.kind: expected one of {list(KINDS)}, got {kind!r}")
+        for key in ("outcome", "among"):
+            if (key == "outcome" or key in claim) and claim.get(key) not in columns:
+                raise ValueError(f"{where}.{key}: {claim.get(key)!r} is not a results column")
+        named = claim.get("tests")
+        if not isinstance(named, list) or len(named) != (1 if kind == "mean" else 2):
+            raise ValueError(f"{where}.tests: expected {1 if kind == 'mean' else 2} test names, got {named!r}")
+        unknown = [t for t in named if t not in tests]
+        if unknown:
+            raise ValueError(f"{where}.tests: no test named {unknown[0]!r}; the spec has {sorted(tests)}")
+
+
 def _verdict(low: float, high: float, lo_ok: float, hi_ok: float) -> str:
     if lo_ok <= low and high <= hi_ok:
         return "supported"
@@ -33,22 +53,13 @@ def _verdict(low: float, high: float, lo_ok: float, hi_ok: float) -> str:
     return "not settled"
 
 
-def _ok_rows(rows: list[dict[str, Any]], test: str, where: str) -> list[dict[str, Any]]:
-    chosen = [r for r in rows if r["test"] == test and r["status"] == "ok"]
-    if not any(r["test"] == test for r in rows):
-        raise ValueError(f"{where}: no runs of test {test!r} in the results")
-    return chosen
+def _ok_rows(rows: list[dict[str, Any]], test: str) -> list[dict[str, Any]]:
+    return [r for r in rows if r["test"] == test and r["status"] == "ok"]
 
 
-def _claim(rows: list[dict[str, Any]], claim: dict[str, Any], where: str) -> list[str]:
-    kind, outcome, tests = claim.get("kind"), claim.get("outcome"), claim.get("tests", [])
-    if kind not in KINDS:
-        raise ValueError(f"{where}.kind: expected one of {list(KINDS)}, got {kind!r}")
-    if not rows or outcome not in rows[0]:
-        raise ValueError(f"{where}.outcome: {outcome!r} is not a results column")
-    if not isinstance(tests, list) or len(tests) != (1 if kind == "mean" else 2):
-        raise ValueError(f"{where}.tests: expected {1 if kind == 'mean' else 2} test names, got {tests!r}")
-    groups = [_ok_rows(rows, t, where) for t in tests]
+def _claim(rows: list[dict[str, Any]], claim: dict[str, Any]) -> list[str]:
+    kind, outcome, tests = claim["kind"], claim["outcome"], claim["tests"]
+    groups = [_ok_rows(rows, t) for t in tests]
     lines = [f"### {claim.get('text', outcome)}", ""]
     if kind == "rate":
         among = claim.get("among")
@@ -80,15 +91,14 @@ def _claim(rows: list[dict[str, Any]], claim: dict[str, Any], where: str) -> lis
 
 def write_claims(table: pa.Table, claims: dict[str, Any], path: Path) -> Path:
     """claims.md of the spec's ``[claims]`` table; 95 % intervals throughout."""
-    entries = claims.get("claim", [])
-    if not isinstance(entries, list) or not entries:
-        raise ValueError("claims.claim: expected one or more [[claims.claim]] tables")
+    check_claims(claims, set(table.column("test").to_pylist()), set(table.column_names))
+    entries = claims["claim"]
     rows = table.to_pylist()
     lines = ["# The report's claims in the twin", "", str(claims.get("intro", "")).strip(), "",
              "Intervals are 95 %: Wilson for rates, Newcombe for their differences, percentile "
              "bootstrap for means.", ""]
-    for i, claim in enumerate(entries):
-        lines += _claim(rows, claim, f"claims.claim[{i}]")
+    for claim in entries:
+        lines += _claim(rows, claim)
     path = Path(path)
     path.write_text("\n".join(lines))
     return path

@@ -26,11 +26,18 @@ def add_command(commands: argparse._SubParsersAction) -> None:
 
 def _sweep(args: argparse.Namespace) -> None:
     from twin.aggregate import write_summary
-    from twin.claims import write_claims
+    from twin.claims import check_claims, write_claims
     from twin.sweep import run_sweep
     from twin.sweep_spec import load_spec
 
     spec = load_spec(args.spec)
+    if spec.claims:
+        from twin.results import SUMMARY_COLUMNS
+
+        try:
+            check_claims(spec.claims, {c.test for c in spec.cells}, set(SUMMARY_COLUMNS))
+        except ValueError as err:
+            raise ValueError(f"{args.spec}: {err}") from None
     out = args.out or Path("out") / f"sweep-{spec.name}"
     report = run_sweep(spec, out, address=args.address, workers=args.workers, resume=args.resume,
                        keep_runs=args.keep_runs, progress=not args.quiet and sys.stderr.isatty())
