@@ -1,8 +1,8 @@
-"""twin/sweep.py on Ray: a 2-worker sweep, its runs equal to `twin run`'s, a dead worker, kill -9 and --resume, a cluster."""
+"""twin/sweep.py on Ray: a local 2-worker sweep with a dead worker, its runs equal to `twin run`'s; kill -9 and
+--resume on a cluster of a head on 127.0.0.1."""
 import csv
 import json
 import os
-import shutil
 import signal
 import socket
 import subprocess
@@ -142,24 +142,25 @@ def _kill_group(proc: subprocess.Popen, sig: int = signal.SIGKILL) -> None:
         pass
 
 
-def test_kill_9_then_resume_gives_the_uninterrupted_table(swept, spec_path, tmp_path):
+def test_kill_9_then_resume_on_a_cluster_gives_the_uninterrupted_table(head, swept, spec_path, tmp_path):
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "twin.cli", "sweep", str(spec_path), "--out", str(out),
-                             "--workers", "2", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                             "--address", head, "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             start_new_session=True)
     try:
         _wait_for(out / "results.csv", proc, lambda rows: len(rows) >= 2)
     finally:
-        _kill_group(proc)
+        _kill_group(proc)  # the driver; the cluster lives on
         proc.wait(timeout=30)
     done = len(_rows(out / "results.csv"))
     assert 2 <= done < 6
     with open(out / "results.csv", "a") as file:  # a row torn by the kill
         file.write("7,on,0,abc")
-    assert main(["sweep", str(spec_path), "--out", str(out), "--workers", "2", "--resume", "--quiet"]) == 0
+    assert main(["sweep", str(spec_path), "--out", str(out), "--address", head, "--resume", "--quiet"]) == 0
     resumed = pq.read_table(out / "results.parquet")
     assert reproducible(resumed) == reproducible(pq.read_table(swept / "results.parquet"))
     assert len(_rows(out / "results.csv")) == 6
+    assert {r["worker"] for r in resumed.to_pylist()}.isdisjoint({r["worker"] for r in _rows(swept / "results.csv")})
 
 
 def test_an_existing_sweep_needs_resume(swept, spec_path, capfd):
@@ -173,30 +174,27 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_the_cluster_path_joins_a_head_on_loopback(spec_path, tmp_path):
+@pytest.fixture(scope="module")
+def head():
+    """A Ray head on 127.0.0.1 (``ray start --head --block``), stopped by its process group (not ``ray stop``,
+    which would stop every Ray cluster of the user)."""
     port = _free_port()
     ray = Path(sys.executable).with_name("ray")
-    head = subprocess.Popen([str(ray), "start", "--head", "--port", str(port), "--node-ip-address", "127.0.0.1",
+    proc = subprocess.Popen([str(ray), "start", "--head", "--port", str(port), "--node-ip-address", "127.0.0.1",
                              "--num-cpus", "2", "--include-dashboard=false", "--disable-usage-stats", "--block"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     try:
         end = time.monotonic() + 60
         while subprocess.run([str(ray), "status", "--address", f"127.0.0.1:{port}"],
                              capture_output=True).returncode != 0:
-            assert time.monotonic() < end and head.poll() is None, "the Ray head did not come up"
+            assert time.monotonic() < end and proc.poll() is None, "the Ray head did not come up"
             time.sleep(0.5)
-        spec = tmp_path / "one.toml"
-        spec.write_text('seeds = 2\nduration_s = 1.5\n[[test]]\nscenario = "straight"\n')
-        out = tmp_path / "cluster"
-        assert main(["sweep", str(spec), "--out", str(out), "--address", f"127.0.0.1:{port}", "--quiet"]) == 0
-        rows = pq.read_table(out / "results.parquet").to_pylist()
-        assert [r["status"] for r in rows] == ["ok", "ok"] and {r["seed"] for r in rows} == {0, 1}
-    finally:  # the head and everything it started, by its process group (not `ray stop`: other clusters live)
-        _kill_group(head, signal.SIGTERM)
+        yield f"127.0.0.1:{port}"
+    finally:
+        _kill_group(proc, signal.SIGTERM)
         try:
-            head.wait(timeout=15)
+            proc.wait(timeout=3)
         except subprocess.TimeoutExpired:
             pass
-        _kill_group(head)
-        head.wait(timeout=15)
-    shutil.rmtree(out, ignore_errors=True)
+        _kill_group(proc)
+        proc.wait(timeout=15)

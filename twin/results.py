@@ -3,9 +3,10 @@
 One row per finished cell: where it comes from in the spec (``cell``, ``test``, ``sample``), its
 ``key``, ``status`` (``ok`` or ``failed``) and ``error``, its axes, the run's summary numbers and
 outcomes (``twin.summary``, ``twin.outcomes``), and the versions that made it. Each row is
-flushed and synced to ``results.csv`` when its cell finishes, then ``results.parquet`` (sorted
-by ``cell``) is written to a temporary file and renamed over the old one, so a ``kill -9``
-loses only the cells in flight and never leaves a torn table. ``ResultsStore(resume=True)``
+flushed and synced to ``results.csv`` when its cell finishes, so a ``kill -9`` loses only the cells
+in flight; ``results.parquet`` (sorted by ``cell``) is rewritten at most every
+``PARQUET_EVERY_S`` and at the end, through a temporary file renamed over the old one, so it is
+never torn. ``ResultsStore(resume=True)``
 reads ``results.csv`` back (a torn last line is dropped) and reports the keys already done.
 
 CSV cells: ``true``/``false``, numbers as Python writes them (``nan`` too), empty for none.
@@ -14,7 +15,9 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import os
+import time
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Optional
 
@@ -38,6 +41,7 @@ VERSION_COLUMNS = {"version_follower_twin": str, "version_mujoco": str, "version
 HOW_RUN_COLUMNS = ("wall_s", "realtime_factor", "worker", "attempts")
 """Columns that say how a sweep ran (clock, process, retries), not what it ran: they differ between two
 sweeps of the same spec, everything else is reproducible."""
+PARQUET_EVERY_S = 2.0
 _ARROW = {int: pa.int64(), float: pa.float64(), bool: pa.bool_(), str: pa.string()}
 
 
@@ -94,6 +98,7 @@ class ResultsStore:
         self.columns = dict(columns)
         self.csv_path, self.parquet_path = self.out_dir / CSV_NAME, self.out_dir / PARQUET_NAME
         self.rows: list[dict[str, Any]] = []
+        self._parquet_s = -math.inf
         self.out_dir.mkdir(parents=True, exist_ok=True)
         if self.csv_path.exists() and not resume:
             raise ValueError(f"{self.csv_path} exists: pass --resume to continue that sweep, or another --out")
@@ -125,7 +130,7 @@ class ResultsStore:
         return {row["key"] for row in self.rows}
 
     def add(self, row: Mapping[str, Any]) -> None:
-        """Append one cell's row (missing columns empty) to results.csv, then rewrite results.parquet."""
+        """Append one cell's row (missing columns empty) to results.csv; results.parquet if it is due."""
         unknown = sorted(set(row) - set(self.columns))
         if unknown:
             raise ValueError(f"result row has columns the table lacks: {unknown}")
@@ -134,7 +139,8 @@ class ResultsStore:
         csv.writer(line, lineterminator="\n").writerow([_format(typed[name]) for name in self.columns])
         self._write_text(line.getvalue(), "a")
         self.rows.append(typed)
-        self.write_parquet()
+        if time.monotonic() - self._parquet_s >= PARQUET_EVERY_S:
+            self.write_parquet()
 
     def table(self) -> pa.Table:
         """All rows, sorted by ``cell``."""
@@ -143,6 +149,8 @@ class ResultsStore:
         return pa.Table.from_pylist(rows, schema=schema)
 
     def write_parquet(self) -> None:
+        """Write results.parquet now (all rows so far)."""
+        self._parquet_s = time.monotonic()
         temporary = self.parquet_path.with_suffix(".parquet.tmp")
         pq.write_table(self.table(), temporary)
         os.replace(temporary, self.parquet_path)

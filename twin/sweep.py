@@ -123,7 +123,7 @@ def run_sweep(spec: SweepSpec, out_dir: Path, *, address: Optional[str] = None, 
               resume: bool = False, keep_runs: bool = False, progress: bool = False) -> SweepReport:
     """Run the cells of ``spec`` not yet in ``out_dir``'s results; rows are written as cells finish."""
     import ray
-    from ray.exceptions import RayActorError
+    from ray.exceptions import RayActorError, RayError
 
     if workers is not None and workers < 1:
         raise ValueError(f"--workers: must be >= 1, got {workers}")
@@ -134,6 +134,7 @@ def run_sweep(spec: SweepSpec, out_dir: Path, *, address: Optional[str] = None, 
     todo = deque((cell, 1) for cell in spec.cells if cell.key not in done)
     skipped = len(spec.cells) - len(todo)
     if not todo:
+        store.write_parquet()
         return SweepReport(len(spec.cells), 0, skipped, 0, 0, 0.0, 0.0)
     n_workers, ray_start_s = _start_ray(address, workers)
     failed = 0
@@ -165,6 +166,8 @@ def run_sweep(spec: SweepSpec, out_dir: Path, *, address: Optional[str] = None, 
                         continue
                     row = {**cell_row(cell), "status": "failed",
                            "error": f"the worker died {attempt} times: {_first_line(err)}"}
+                except RayError as err:  # anything else Ray reports about the task: the cell failed
+                    row = {**cell_row(cell), "status": "failed", "error": _first_line(err)}
                 row["attempts"] = attempt
                 failed += row["status"] != "ok"
                 store.add(row)
@@ -173,5 +176,6 @@ def run_sweep(spec: SweepSpec, out_dir: Path, *, address: Optional[str] = None, 
                     submit(actor)
         wall_s = time.perf_counter() - start
     finally:
+        store.write_parquet()
         ray.shutdown()
     return SweepReport(len(spec.cells), len(spec.cells) - skipped, skipped, failed, len(actors), ray_start_s, wall_s)

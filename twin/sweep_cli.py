@@ -9,6 +9,8 @@ import argparse
 import sys
 from pathlib import Path
 
+EXIT_INTERRUPTED = 130
+
 
 def add_command(commands: argparse._SubParsersAction) -> None:
     """Register ``twin sweep``."""
@@ -24,7 +26,7 @@ def add_command(commands: argparse._SubParsersAction) -> None:
     sweep.set_defaults(handler=_sweep)
 
 
-def _sweep(args: argparse.Namespace) -> None:
+def _sweep(args: argparse.Namespace) -> int:
     from twin.aggregate import write_summary
     from twin.claims import check_claims, write_claims
     from twin.sweep import run_sweep
@@ -39,8 +41,12 @@ def _sweep(args: argparse.Namespace) -> None:
         except ValueError as err:
             raise ValueError(f"{args.spec}: {err}") from None
     out = args.out or Path("out") / f"sweep-{spec.name}"
-    report = run_sweep(spec, out, address=args.address, workers=args.workers, resume=args.resume,
-                       keep_runs=args.keep_runs, progress=not args.quiet and sys.stderr.isatty())
+    try:
+        report = run_sweep(spec, out, address=args.address, workers=args.workers, resume=args.resume,
+                           keep_runs=args.keep_runs, progress=not args.quiet and sys.stderr.isatty())
+    except KeyboardInterrupt:  # the finished cells are in results.csv and results.parquet
+        print(f"twin: interrupted; the finished cells are in {out}, go on with --resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
     from twin.results import read_results
 
     table = read_results(out)
@@ -52,3 +58,4 @@ def _sweep(args: argparse.Namespace) -> None:
           f"{report.wall_s:.1f} s on {report.workers} workers after {report.ray_start_s:.1f} s of Ray start-up")
     print(f"wrote {out / 'results.parquet'}, {out / 'results.csv'}, " + ", ".join(str(p) for p in written[:2])
           + (f", {written[-1]}" if spec.claims else ""))
+    return 0
