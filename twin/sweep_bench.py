@@ -1,23 +1,29 @@
-"""The sweep's benchmark: 2 workers against 1 on the same 40 cells, Ray's start-up apart; optionally the fig5 spec.
+"""The sweep's benchmark: 2 workers against 1 on the same 40 cells (Ray's start-up apart), kill -9 and
+--resume against the uninterrupted table; optionally the fig5 spec.
 
-    python -m twin.sweep_bench            # the 40-cell sweep with 1 and 2 workers
+    python -m twin.sweep_bench            # the 40-cell sweep with 1 and 2 workers, then killed and resumed
     python -m twin.sweep_bench --fig5     # also sweeps/fig5_claims.toml (250 runs)
 """
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 from twin.bench import _row
-from twin.results import read_results
+from twin.results import CSV_NAME, read_results, reproducible
 from twin.sweep import run_sweep
-from twin.sweep_spec import build_spec, load_spec
+from twin.sweep_spec import load_spec
 
 CELLS = 40
+KILL_AFTER = 15
+"""Rows in results.csv when the killed sweep gets its kill -9."""
 FIG5_SPEC = Path(__file__).resolve().parents[1] / "sweeps" / "fig5_claims.toml"
-BENCH_SPEC = {"name": "bench", "seeds": CELLS, "duration_s": 5.0, "test": [{"scenario": "left-turn"}]}
+BENCH_SPEC = f'name = "bench"\nseeds = {CELLS}\nduration_s = 5.0\n[[test]]\nscenario = "left-turn"\n'
 
 
 def _mean_loop_s(out_dir: Path) -> float:
@@ -26,20 +32,42 @@ def _mean_loop_s(out_dir: Path) -> float:
     return sum(walls) / len(walls)
 
 
+def _killed_and_resumed(spec_path: Path, out_dir: Path) -> None:
+    """Sweep in a child process, kill -9 its process group after KILL_AFTER rows, then --resume here."""
+    child = subprocess.Popen([sys.executable, "-m", "twin.cli", "sweep", str(spec_path), "--out", str(out_dir),
+                              "--workers", "2", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                             start_new_session=True)
+    try:
+        csv_path = out_dir / CSV_NAME
+        while child.poll() is None and not (csv_path.exists() and csv_path.read_text().count("\n") > KILL_AFTER):
+            time.sleep(0.05)
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+        child.wait()
+    run_sweep(load_spec(spec_path), out_dir, workers=2, resume=True)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Print the sweep benchmark table."""
     argv = sys.argv[1:] if argv is None else argv
-    spec = build_spec(BENCH_SPEC)
     with tempfile.TemporaryDirectory() as tmp:
+        spec_path = Path(tmp) / "bench.toml"
+        spec_path.write_text(BENCH_SPEC)
+        spec = load_spec(spec_path)
         one = run_sweep(spec, Path(tmp) / "one", workers=1)
         two = run_sweep(spec, Path(tmp) / "two", workers=2)
+        _killed_and_resumed(spec_path, Path(tmp) / "killed")
+        same = reproducible(read_results(Path(tmp) / "killed")) == reproducible(read_results(Path(tmp) / "two"))
         lines = [_row("sweep", "value", "target"), _row("-" * 50, "-" * 14, "-" * 22),
                  _row(f"{CELLS} cells (5 s left turn), 1 worker", f"{one.wall_s:.1f} s", ""),
                  _row(f"{CELLS} cells, 2 workers", f"{two.wall_s:.1f} s", ""),
                  _row("speed-up, 2 workers against 1", f"{one.wall_s / two.wall_s:.2f}x", ">= 1.8x on 2 cores"),
                  _row("Ray start-up (local cluster), 1 / 2 workers", f"{one.ray_start_s:.1f} / {two.ray_start_s:.1f} s", ""),
                  _row("closed loop per cell, 1 / 2 workers (machine load)",
-                      f"{_mean_loop_s(Path(tmp) / 'one'):.2f} / {_mean_loop_s(Path(tmp) / 'two'):.2f} s", "equal when 2 cores are free")]
+                      f"{_mean_loop_s(Path(tmp) / 'one'):.2f} / {_mean_loop_s(Path(tmp) / 'two'):.2f} s",
+                      "equal when 2 cores are free"),
+                 _row(f"kill -9 after {KILL_AFTER} rows, --resume: same table", "yes" if same else "NO", "yes")]
         if "--fig5" in argv:
             start = time.perf_counter()
             fig5 = run_sweep(load_spec(FIG5_SPEC), Path(tmp) / "fig5")

@@ -33,7 +33,7 @@ import itertools
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -72,19 +72,28 @@ class SweepSpec:
     """The ``[claims]`` table, for ``twin.claims``."""
 
 
-def _flatten(table: Mapping[str, Any], where: str, leaf=lambda v: not isinstance(v, dict)) -> dict[str, Any]:
+def _is_value(value: Any) -> bool:
+    return not isinstance(value, dict)
+
+
+def _is_range(value: Any) -> bool:
+    """A leaf of ``[randomize]``: ``[min, max]`` or ``{scale = [min, max]}``."""
+    return not isinstance(value, dict) or set(value) == {"scale"}
+
+
+def _flatten(table: Mapping[str, Any], leaf: Callable[[Any], bool] = _is_value) -> dict[str, Any]:
     """Nested TOML tables as dotted names: ``{camera: {rate_hz: 5}}`` -> ``{"camera.rate_hz": 5}``."""
     out: dict[str, Any] = {}
     for key, value in table.items():
-        if not leaf(value):
-            out.update({f"{key}.{k}": v for k, v in _flatten(value, f"{where}{key}.", leaf).items()})
-        else:
+        if leaf(value):
             out[key] = value
+        else:
+            out.update({f"{key}.{k}": v for k, v in _flatten(value, leaf).items()})
     return out
 
 
 def _axes(table: Mapping[str, Any], where: str) -> dict[str, Any]:
-    axes = _flatten(table, where)
+    axes = _flatten(table)
     for name in axes:
         try:
             check_axis(name)
@@ -150,9 +159,8 @@ class _Randomizer:
     def parse(cls, table: Mapping[str, Any]) -> "_Randomizer":
         table = dict(table)
         seed = table.pop("seed", 0)
-        is_leaf = lambda v: not isinstance(v, dict) or set(v) == {"scale"}  # noqa: E731
         ranges = {}
-        for name, value in _flatten(table, "randomize.", is_leaf).items():
+        for name, value in _flatten(table, _is_range).items():
             try:
                 check_axis(name)
             except ValueError as err:
