@@ -10,10 +10,9 @@ throttle and steering pulses into its pose, as the toy's thumb-driven controls d
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, NamedTuple
 
 import mujoco
@@ -114,8 +113,7 @@ class TwinPhysics(mjcf.Physics):
     def set_battery_emf_v(self, emf_v: float) -> None:
         """The battery's EMF from the next step on (a draining battery, ``twin.faults``)."""
         index = self._index
-        self.__dict__["_cached_index"] = dataclasses.replace(
-            index, supply=dataclasses.replace(index.supply, battery_emf_v=float(emf_v)))
+        self.__dict__["_cached_index"] = replace(index, supply=replace(index.supply, battery_emf_v=float(emf_v)))
 
     def drive_state(self) -> DriveState:
         """Bus voltage and battery current after the last step."""

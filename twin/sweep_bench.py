@@ -20,6 +20,8 @@ from twin.sweep import run_sweep
 from twin.sweep_spec import load_spec
 
 CELLS = 40
+REPEATS = 2
+"""Sweeps of each kind, alternating 1 and 2 workers so that both meet the same machine; the best counts."""
 KILL_AFTER = 15
 """Rows in results.csv when the killed sweep gets its kill -9."""
 FIG5_SPEC = Path(__file__).resolve().parents[1] / "sweeps" / "fig5_claims.toml"
@@ -55,17 +57,21 @@ def main(argv: list[str] | None = None) -> None:
         spec_path = Path(tmp) / "bench.toml"
         spec_path.write_text(BENCH_SPEC)
         spec = load_spec(spec_path)
-        one = run_sweep(spec, Path(tmp) / "one", workers=1)
-        two = run_sweep(spec, Path(tmp) / "two", workers=2)
+        runs: dict[int, list] = {1: [], 2: []}
+        for i in range(REPEATS):
+            for workers in (1, 2):
+                out = Path(tmp) / f"w{workers}-{i}"
+                runs[workers].append((run_sweep(spec, out, workers=workers), out))
+        (one, one_dir), (two, two_dir) = (min(runs[w], key=lambda r: r[0].wall_s) for w in (1, 2))
         _killed_and_resumed(spec_path, Path(tmp) / "killed")
-        same = reproducible(read_results(Path(tmp) / "killed")) == reproducible(read_results(Path(tmp) / "two"))
+        same = reproducible(read_results(Path(tmp) / "killed")) == reproducible(read_results(two_dir))
         lines = [_row("sweep", "value", "target"), _row("-" * 50, "-" * 14, "-" * 22),
-                 _row(f"{CELLS} cells (5 s left turn), 1 worker", f"{one.wall_s:.1f} s", ""),
+                 _row(f"{CELLS} cells (5 s left turn), 1 worker, best of {REPEATS}", f"{one.wall_s:.1f} s", ""),
                  _row(f"{CELLS} cells, 2 workers", f"{two.wall_s:.1f} s", ""),
                  _row("speed-up, 2 workers against 1", f"{one.wall_s / two.wall_s:.2f}x", ">= 1.8x on 2 cores"),
                  _row("Ray start-up (local cluster), 1 / 2 workers", f"{one.ray_start_s:.1f} / {two.ray_start_s:.1f} s", ""),
                  _row("closed loop per cell, 1 / 2 workers (machine load)",
-                      f"{_mean_loop_s(Path(tmp) / 'one'):.2f} / {_mean_loop_s(Path(tmp) / 'two'):.2f} s",
+                      f"{_mean_loop_s(one_dir):.2f} / {_mean_loop_s(two_dir):.2f} s",
                       "equal when 2 cores are free"),
                  _row(f"kill -9 after {KILL_AFTER} rows, --resume: same table", "yes" if same else "NO", "yes")]
         if "--fig5" in argv:
