@@ -223,3 +223,6 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
                            "motion model is added back when its filter applied it (and that --out extends)")
     mot.add_argument("--out", type=Path, help="write a params file with the fitted motion constants")
     mot.set_defaults(handler=_motion_fit)
+
+    from calibration.overhead_cmd import add_command as add_overhead_track
+    add_overhead_track(subparsers)

@@ -1,0 +1,348 @@
+"""Floor tracks in metres from the 2019 overhead videos: camera model, tracks, circle fit, event alignment.
+
+The camera stands on the floor at the end of the room and looks along it (an oblique view).
+It is a pinhole with the principal point at the image centre, no roll, at height ``height_m``
+above the floor, pitched down by ``pitch_deg``, with focal length ``focal_px``. The floor frame:
+origin under the camera, x to the image's right, y away from the camera along the floor, z up
+(so counter-clockwise seen from above is a positive turn).
+
+How the three numbers come from known sizes (no floor distance is known):
+- the floorboards' vanishing point (seams labelled by hand) puts the horizon at a row, which is
+  ``focal_px * tan(pitch)`` above the centre;
+- the ball (7 cm across, centre 16.5 cm up) seen at many places: its row below the horizon over its
+  diameter is (h - 0.165) / 0.07 whatever the focal length and range, which gives ``height_m``;
+- every vertical or sideways size at one place scales as f / range, so ``focal_px`` needs a length
+  along the floor: the truck's 30 s circle is round (the toy steers at a fixed lock), and its depth
+  extent equals its width only at the right focal length. The same phone filmed every run.
+"""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import math
+import tomllib
+from pathlib import Path
+from typing import Any, Optional, Sequence
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from calibration import overhead_detect as detect
+
+BALL_DIAMETER_M = 0.07
+"""The yellow ball (Section II)."""
+BALL_CENTER_HEIGHT_M = 0.165
+"""models/leader/truck.xml, site ``ball_center``."""
+FOLLOWER_POINT_HEIGHT_M = 0.04
+"""The follower's blob centre: about the chassis plate (65 mm wheels, axle at 32.5 mm)."""
+IMAGE_SIZE_PX = (1280, 720)
+
+
+@dataclasses.dataclass(frozen=True)
+class FloorCamera:
+    """A pinhole camera above a flat floor (see the module docstring for the frame)."""
+
+    focal_px: float
+    height_m: float
+    pitch_deg: float
+    cx_px: float = IMAGE_SIZE_PX[0] / 2
+    cy_px: float = IMAGE_SIZE_PX[1] / 2
+
+    def _rotation(self) -> np.ndarray:
+        """Rows: the camera's x (right), y (down), z (forward) axes in the floor frame."""
+        p = math.radians(self.pitch_deg)
+        return np.array([[1.0, 0.0, 0.0],
+                         [0.0, -math.sin(p), -math.cos(p)],
+                         [0.0, math.cos(p), -math.sin(p)]])
+
+    def project(self, points_m: np.ndarray) -> np.ndarray:
+        """(N, 2) pixels (u, v) of (N, 3) floor-frame points (x, y, z) in m."""
+        points = np.atleast_2d(np.asarray(points_m, float))
+        cam = (points - np.array([0.0, 0.0, self.height_m])) @ self._rotation().T
+        return np.column_stack([self.cx_px + self.focal_px * cam[:, 0] / cam[:, 2],
+                                self.cy_px + self.focal_px * cam[:, 1] / cam[:, 2]])
+
+    def to_floor(self, pixels: np.ndarray, z_m: float | np.ndarray = 0.0) -> np.ndarray:
+        """(N, 2) floor points (x, y) in m where the rays of (N, 2) pixels meet the plane at height ``z_m``.
+
+        Pixels at or above that plane's horizon give NaN.
+        """
+        pix = np.atleast_2d(np.asarray(pixels, float))
+        rays = np.column_stack([(pix[:, 0] - self.cx_px) / self.focal_px,
+                                (pix[:, 1] - self.cy_px) / self.focal_px, np.ones(len(pix))]) @ self._rotation()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (np.asarray(z_m, float) - self.height_m) / rays[:, 2]
+        t = np.where(t > 0, t, np.nan)
+        return np.column_stack([t * rays[:, 0], t * rays[:, 1]])
+
+    def horizon_v_px(self) -> float:
+        """The image row of the horizon (where the floor's parallel lines meet)."""
+        return self.cy_px - self.focal_px * math.tan(math.radians(self.pitch_deg))
+
+    def range_m(self, floor_xy_m: np.ndarray, z_m: float) -> np.ndarray:
+        """Distance from the camera to the points (x, y) at height ``z_m``."""
+        xy = np.atleast_2d(floor_xy_m)
+        return np.sqrt(xy[:, 0] ** 2 + xy[:, 1] ** 2 + (z_m - self.height_m) ** 2)
+
+
+# ---------------------------------------------------------------- the hand-labelled run file
+
+@dataclasses.dataclass(frozen=True)
+class RunCalibration:
+    """A run's ``data/overhead/<run>.toml``: labelled pixels and the fitted camera."""
+
+    name: str
+    camera: FloorCamera
+    floor_polygon_px: np.ndarray
+    ball_start_px: tuple[float, float]
+    ball_start_diameter_px: float
+    follower_start_px: tuple[float, float]
+    log_offset_s: Optional[float]
+    notes: dict[str, Any]
+
+
+def _pairs(value: Any, what: str) -> np.ndarray:
+    array = np.asarray(value, float)
+    if array.ndim != 2 or array.shape[1] != 2 or not np.all(np.isfinite(array)):
+        raise ValueError(f"{what}: expected a list of [u, v] pixel pairs")
+    return array
+
+
+def calibration_from_dict(data: dict[str, Any]) -> RunCalibration:
+    """Validate and build a :class:`RunCalibration` from the TOML tables."""
+    try:
+        cam, labels = data["camera"], data["labels"]
+        camera = FloorCamera(focal_px=float(cam["focal_px"]), height_m=float(cam["height_m"]),
+                             pitch_deg=float(cam["pitch_deg"]))
+        ball, follower = labels["ball_start_px"], labels["follower_start_px"]
+        float(labels["ball_start_diameter_px"])
+        polygon = _pairs(labels["floor_polygon_px"], "labels.floor_polygon_px")
+    except KeyError as err:
+        raise ValueError(f"missing key {err}") from None
+    if not (100 < camera.focal_px < 10000 and 0.02 < camera.height_m < 3 and -60 < camera.pitch_deg < 60):
+        raise ValueError(f"camera out of range: {camera}")
+    offset = data.get("alignment", {}).get("log_offset_s")
+    return RunCalibration(name=str(data.get("name", "")), camera=camera, floor_polygon_px=polygon,
+                          ball_start_px=(float(ball[0]), float(ball[1])),
+                          ball_start_diameter_px=float(labels["ball_start_diameter_px"]),
+                          follower_start_px=(float(follower[0]), float(follower[1])),
+                          log_offset_s=None if offset is None else float(offset), notes=data.get("notes", {}))
+
+
+def load_calibration(path: str | Path) -> RunCalibration:
+    """Read a run's overhead calibration TOML (one-line ``ValueError`` on any problem)."""
+    from controller.tomlfile import load_toml
+
+    return load_toml(path, calibration_from_dict, "overhead calibration")
+
+
+# ---------------------------------------------------------------- calibration fits
+
+def ball_points(camera: FloorCamera, pixels: np.ndarray, diameter_px: np.ndarray) -> np.ndarray:
+    """(N, 3) floor-frame centres of balls seen at ``pixels`` with these apparent diameters.
+
+    The range comes from the size alone: a sphere of radius r at range D subtends 2 asin(r / D).
+    """
+    pix = np.atleast_2d(np.asarray(pixels, float))
+    half_angle = np.arctan(np.asarray(diameter_px, float) / (2 * camera.focal_px))
+    range_m = (BALL_DIAMETER_M / 2) / np.sin(half_angle)
+    rays = np.column_stack([(pix[:, 0] - camera.cx_px) / camera.focal_px,
+                            (pix[:, 1] - camera.cy_px) / camera.focal_px, np.ones(len(pix))]) @ camera._rotation()
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    return np.array([0.0, 0.0, camera.height_m]) + range_m[:, None] * rays
+
+
+@dataclasses.dataclass(frozen=True)
+class HeightPitchFit:
+    """The camera's height and pitch from ball sightings at a given focal length."""
+
+    camera: FloorCamera
+    height_sigma_m: float
+    pitch_sigma_deg: float
+    rms_m: float
+    sightings: int
+
+
+def fit_height_pitch(pixels: np.ndarray, diameter_px: np.ndarray, focal_px: float) -> HeightPitchFit:
+    """Height and pitch that put every ball sighting's centre 16.5 cm above the floor (robust least squares).
+
+    The residual of a sighting is its centre's height (from its size and its ray) minus 0.165 m.
+    """
+    keep = np.all(np.isfinite(pixels), axis=1) & np.isfinite(diameter_px)
+    pix, diam = pixels[keep], diameter_px[keep]
+    if len(pix) < 5:
+        raise ValueError(f"{len(pix)} ball sightings: at least 5 are needed to fit the camera")
+
+    def residual(p: np.ndarray) -> np.ndarray:
+        camera = FloorCamera(focal_px=focal_px, height_m=p[0], pitch_deg=p[1])
+        return ball_points(camera, pix, diam)[:, 2] - BALL_CENTER_HEIGHT_M
+
+    fit = least_squares(residual, [0.3, 5.0], loss="soft_l1", f_scale=0.02)
+    dof = max(len(pix) - 2, 1)
+    inlier = np.abs(fit.fun) < 3 * 1.4826 * np.median(np.abs(fit.fun))
+    cov = np.linalg.pinv(fit.jac.T @ fit.jac) * float(np.sum(fit.fun[inlier] ** 2)) / dof
+    return HeightPitchFit(FloorCamera(focal_px=focal_px, height_m=float(fit.x[0]), pitch_deg=float(fit.x[1])),
+                          math.sqrt(cov[0, 0]), math.sqrt(cov[1, 1]),
+                          float(np.sqrt(np.mean(fit.fun[inlier] ** 2))), int(len(pix)))
+
+
+# ---------------------------------------------------------------- circle
+
+@dataclasses.dataclass(frozen=True)
+class CircleFit:
+    """A circle driven on the floor: centre, radius, speed and sense, with standard errors."""
+
+    center_x_m: float
+    center_y_m: float
+    radius_m: float
+    radius_sigma_m: float
+    speed_mps: float
+    speed_sigma_mps: float
+    yaw_rate_dps: float
+    direction: str
+    rms_m: float
+    points: int
+
+
+def fit_circle(t_s: np.ndarray, x_m: np.ndarray, y_m: np.ndarray) -> CircleFit:
+    """Geometric least-squares circle through the points, and the angular rate from the unwrapped angle.
+
+    Positive rate is counter-clockwise seen from above (x right, y forward, z up).
+    """
+    t, x, y = (np.asarray(v, float) for v in (t_s, x_m, y_m))
+    keep = np.isfinite(t) & np.isfinite(x) & np.isfinite(y)
+    t, x, y = t[keep], x[keep], y[keep]
+    if len(t) < 5:
+        raise ValueError("fewer than 5 points to fit a circle")
+    design = np.column_stack([x, y, np.ones_like(x)])
+    (a, b, c), *_ = np.linalg.lstsq(design, x ** 2 + y ** 2, rcond=None)
+    start = np.array([a / 2, b / 2, math.sqrt(max(c + a * a / 4 + b * b / 4, 1e-9))])
+    fit = least_squares(lambda p: np.hypot(x - p[0], y - p[1]) - p[2], start)
+    cx, cy, radius = fit.x
+    residual = fit.fun
+    dof = max(len(t) - 3, 1)
+    cov = np.linalg.pinv(fit.jac.T @ fit.jac) * float(residual @ residual) / dof
+    angle = np.unwrap(np.arctan2(y - cy, x - cx))
+    (rate, _), rate_cov = np.polyfit(t, angle, 1, cov=True)
+    rate_sigma = math.sqrt(rate_cov[0, 0])
+    radius_sigma = math.sqrt(cov[2, 2])
+    speed = abs(rate) * radius
+    speed_sigma = math.hypot(rate_sigma * radius, abs(rate) * radius_sigma)
+    return CircleFit(float(cx), float(cy), float(radius), radius_sigma, float(speed), speed_sigma,
+                     math.degrees(rate), "counter-clockwise" if rate > 0 else "clockwise",
+                     float(np.sqrt(np.mean(residual ** 2))), len(t))
+
+
+# ---------------------------------------------------------------- tracks
+
+PIXEL_COLUMNS = ("t_s", "ball_u_px", "ball_v_px", "ball_diameter_px", "truck_confidence",
+                 "follower_u_px", "follower_v_px", "follower_confidence")
+TRACK_COLUMNS = ("t_s", "truck_x_m", "truck_y_m", "truck_confidence",
+                 "follower_x_m", "follower_y_m", "follower_confidence")
+BALL_GATE_PX = 40.0
+FOLLOWER_GATE_PX = 40.0
+TRUCK_BOX_DIAMETERS = (3.0, 1.0, 6.0)
+"""The truck's body around its ball, in ball diameters: half-width, above, below (its blob is not the follower)."""
+
+
+def _in_truck_box(blob: detect.Blob, ball: Optional[detect.Blob]) -> bool:
+    if ball is None:
+        return False
+    half, above, below = (k * ball.size_px for k in TRUCK_BOX_DIAMETERS)
+    return abs(blob.u_px - ball.u_px) <= half and ball.v_px - above <= blob.v_px <= ball.v_px + below
+
+
+def track_pixels(video: str | Path, run: RunCalibration) -> np.ndarray:
+    """Per-frame pixel detections (columns :data:`PIXEL_COLUMNS`, NaN where nothing was taken)."""
+    background = detect.median_background(video)
+    roi = detect.polygon_mask(background.shape[:2], run.floor_polygon_px)
+    ball_track = detect.Tracker(run.ball_start_px, BALL_GATE_PX, run.ball_start_diameter_px)
+    follower_track = detect.Tracker(run.follower_start_px, FOLLOWER_GATE_PX)
+    rows = []
+    for _, t_s, frame in detect.read_frames(video):
+        if frame.shape[:2] != background.shape[:2]:
+            raise ValueError(f"{video}: frame size changes within the clip")
+        ball = ball_track.update(detect.ball_candidates(frame, roi))
+        blobs = [b for b in detect.foreground_blobs(frame, background, roi) if not _in_truck_box(b, ball)]
+        follower = follower_track.update(blobs)
+        row = [t_s]
+        row += [ball.u_px, ball.v_px, ball.size_px, ball.confidence] if ball else [math.nan] * 3 + [0.0]
+        row += [follower.u_px, follower.v_px, follower.confidence] if follower else [math.nan] * 2 + [0.0]
+        rows.append(row)
+    return np.array(rows, float)
+
+
+def floor_tracks(pixels: np.ndarray, camera: FloorCamera) -> np.ndarray:
+    """The floor tracks (columns :data:`TRACK_COLUMNS`) of pixel detections through ``camera``.
+
+    The truck is where its ball's ray meets the plane of the ball's centre; the follower where its blob
+    centre's ray meets the plane of its chassis.
+    """
+    truck = camera.to_floor(pixels[:, 1:3], BALL_CENTER_HEIGHT_M)
+    follower = camera.to_floor(pixels[:, 5:7], FOLLOWER_POINT_HEIGHT_M)
+    return np.column_stack([pixels[:, 0], truck, pixels[:, 4], follower, pixels[:, 7]])
+
+
+def write_table(path: str | Path, columns: Sequence[str], rows: np.ndarray) -> Path:
+    """A CSV with a header, 4 decimals, empty cells for NaN."""
+    path = Path(path)
+    with path.open("w", newline="", encoding="utf-8") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(columns)
+        for row in rows:
+            writer.writerow(["" if not math.isfinite(v) else f"{v:.4f}" for v in row])
+    return path
+
+
+def read_table(path: str | Path, columns: Sequence[str]) -> np.ndarray:
+    """The rows of a CSV written by :func:`write_table` (empty cells as NaN)."""
+    with Path(path).open(newline="", encoding="utf-8") as handle:
+        reader = csv.DictReader(handle)
+        return np.array([[float(row[c]) if row[c] else math.nan for c in columns] for row in reader], float)
+
+
+def fit_focal_on_circle(t_s: np.ndarray, ball_px: np.ndarray, diameter_px: np.ndarray,
+                        bounds_px: tuple[float, float] = (500.0, 2500.0)) -> tuple[HeightPitchFit, CircleFit]:
+    """The focal length that makes the truck's fixed-lock circle round, with the camera's height and pitch.
+
+    At each focal length the height and pitch come from the ball sightings (:func:`fit_height_pitch`); the
+    depth of the track scales with the focal length and its width does not, so the circle's RMS residual
+    over its radius is least at the true one.
+    """
+    from scipy.optimize import minimize_scalar
+
+    def solve(focal_px: float) -> tuple[HeightPitchFit, CircleFit]:
+        camera_fit = fit_height_pitch(ball_px, diameter_px, focal_px)
+        xy = camera_fit.camera.to_floor(ball_px, BALL_CENTER_HEIGHT_M)
+        return camera_fit, fit_circle(t_s, xy[:, 0], xy[:, 1])
+
+    def roughness(focal_px: float) -> float:
+        circle = solve(focal_px)[1]
+        return circle.rms_m / circle.radius_m
+
+    best = minimize_scalar(roughness, bounds=bounds_px, method="bounded", options={"xatol": 1.0})
+    return solve(float(best.x))
+
+
+MOVE_THRESHOLD_M = 0.05
+"""The follower has started once it is this far from where it stood (several times the track's jitter)."""
+MOVE_FRAMES = 5
+
+
+def start_of_motion_s(t_s: np.ndarray, x_m: np.ndarray, y_m: np.ndarray, still_until_s: float) -> float:
+    """The first time the track leaves its rest position (median before ``still_until_s``) for good.
+
+    "For good": it stays beyond :data:`MOVE_THRESHOLD_M` for :data:`MOVE_FRAMES` sightings in a row.
+    """
+    ok = np.isfinite(x_m) & np.isfinite(y_m)
+    t, x, y = t_s[ok], x_m[ok], y_m[ok]
+    rest = t < still_until_s
+    if rest.sum() < 3:
+        raise ValueError(f"fewer than 3 sightings before {still_until_s} s to find where the car stood")
+    away = np.hypot(x - np.median(x[rest]), y - np.median(y[rest])) > MOVE_THRESHOLD_M
+    run = 0
+    for k in range(len(t)):
+        run = run + 1 if away[k] and t[k] >= still_until_s else 0
+        if run == MOVE_FRAMES:
+            return float(t[k - MOVE_FRAMES + 1])
+    raise ValueError("the track never leaves its rest position")

@@ -1,0 +1,67 @@
+"""``twin overhead-track VIDEO --calib data/overhead/RUN.toml --out DIR``: floor tracks from an overhead video.
+
+Writes ``overhead_track.csv`` (columns :data:`calibration.overhead.TRACK_COLUMNS`), ``overhead_pixels.csv``
+(the detections in pixels, :data:`calibration.overhead.PIXEL_COLUMNS`) and ``overhead_track.png``.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from calibration import overhead
+
+
+def plot_tracks(path: Path, tracks: np.ndarray, title: str) -> Path:
+    """The truck's and the follower's paths on the floor, seen from above (camera at the origin)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from twin.plots import save_figure
+
+    fig, ax = plt.subplots(figsize=(6.5, 6.5))
+    t = tracks[:, 0]
+    for (x, y, name, cmap) in ((1, 2, "truck (ball)", "autumn"), (4, 5, "follower", "winter")):
+        ok = np.isfinite(tracks[:, x])
+        ax.plot(tracks[ok, x], tracks[ok, y], "-", lw=0.6, color="grey", alpha=0.5)
+        points = ax.scatter(tracks[ok, x], tracks[ok, y], c=t[ok], cmap=cmap, s=6, label=name)
+    fig.colorbar(points, ax=ax, label="video time (s)", shrink=0.7)
+    ax.plot([0], [0], "k^", ms=9, label="camera")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m, image right)")
+    ax.set_ylabel("y (m, away from the camera)")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
+    return path
+
+
+def _overhead_track(args: argparse.Namespace) -> int:
+    if not args.video.is_file():
+        raise ValueError(f"{args.video}: no such video file")
+    calibration = overhead.load_calibration(args.calib)
+    if args.out.exists() and not args.out.is_dir():
+        raise ValueError(f"--out {args.out}: exists and is not a folder")
+    args.out.mkdir(parents=True, exist_ok=True)
+    pixels = overhead.track_pixels(args.video, calibration)
+    tracks = overhead.floor_tracks(pixels, calibration.camera)
+    overhead.write_table(args.out / "overhead_pixels.csv", overhead.PIXEL_COLUMNS, pixels)
+    csv_path = overhead.write_table(args.out / "overhead_track.csv", overhead.TRACK_COLUMNS, tracks)
+    png_path = plot_tracks(args.out / "overhead_track.png", tracks, f"{calibration.name}: {args.video.name}")
+    seen_truck, seen_follower = (float(np.mean(tracks[:, k] > 0)) for k in (3, 6))
+    print(f"{len(tracks)} frames; truck seen in {100 * seen_truck:.0f} %, follower in {100 * seen_follower:.0f} %")
+    print(f"wrote {csv_path} and {png_path}")
+    return 0
+
+
+def add_command(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``overhead-track`` to the ``twin`` subparsers."""
+    cmd = subparsers.add_parser("overhead-track", help="floor tracks (m) of the truck and the follower from an overhead video")
+    cmd.add_argument("video", type=Path, help="the run's overhead.mp4")
+    cmd.add_argument("--calib", type=Path, required=True, help="the run's data/overhead/RUN.toml")
+    cmd.add_argument("--out", type=Path, required=True, help="folder for overhead_track.csv and overhead_track.png")
+    cmd.set_defaults(handler=_overhead_track)
