@@ -1,0 +1,95 @@
+"""calibration/overhead.py: the floor camera's round trip, the ball-based fit, the circle fit, the motion start."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from calibration import overhead as ov
+
+CAMERA = ov.FloorCamera(focal_px=1100.0, height_m=0.32, pitch_deg=6.0)
+
+
+def _floor_grid() -> np.ndarray:
+    x, y = np.meshgrid(np.linspace(-1.5, 1.5, 7), np.linspace(0.8, 6.0, 9))
+    return np.column_stack([x.ravel(), y.ravel()])
+
+
+@pytest.mark.parametrize("z_m", [0.0, ov.BALL_CENTER_HEIGHT_M])
+def test_floor_points_round_trip_within_a_millimetre(z_m):
+    floor = _floor_grid()
+    pixels = CAMERA.project(np.column_stack([floor, np.full(len(floor), z_m)]))
+    assert np.all((pixels[:, 1] > CAMERA.horizon_v_px()))  # every floor point is below the horizon
+    back = CAMERA.to_floor(pixels, z_m)
+    assert np.max(np.abs(back - floor)) < 1e-3
+
+
+def test_projection_matches_hand_worked_numbers():
+    level = ov.FloorCamera(focal_px=1000.0, height_m=0.5, pitch_deg=0.0)
+    # a floor point 4 m ahead and 1 m right: 1000 * 1 / 4 = 250 px right of centre, 1000 * 0.5 / 4 = 125 px below
+    assert level.project([[1.0, 4.0, 0.0]])[0] == pytest.approx([640 + 250, 360 + 125])
+    # pitched down 10 deg, the horizon is 1000 tan(10 deg) = 176.3 px above the centre
+    assert ov.FloorCamera(1000.0, 0.5, 10.0).horizon_v_px() == pytest.approx(360 - 176.327, abs=1e-3)
+
+
+def test_pixels_above_the_horizon_have_no_floor_point():
+    assert np.all(np.isnan(CAMERA.to_floor([[640, CAMERA.horizon_v_px() - 5]], 0.0)))
+
+
+def _ball_sightings(camera: ov.FloorCamera, floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    centres = np.column_stack([floor, np.full(len(floor), ov.BALL_CENTER_HEIGHT_M)])
+    pixels = camera.project(centres)
+    range_m = camera.range_m(floor, ov.BALL_CENTER_HEIGHT_M)
+    diameter = 2 * camera.focal_px * np.tan(np.arcsin(ov.BALL_DIAMETER_M / 2 / range_m))
+    return pixels, diameter
+
+
+def test_ball_sizes_recover_height_and_pitch():
+    pixels, diameter = _ball_sightings(CAMERA, _floor_grid())
+    fit = ov.fit_height_pitch(pixels, diameter, CAMERA.focal_px)
+    assert fit.camera.height_m == pytest.approx(CAMERA.height_m, abs=1e-4)
+    assert fit.camera.pitch_deg == pytest.approx(CAMERA.pitch_deg, abs=1e-3)
+
+
+def _circle_track(rate_dps: float, noise_m: float = 0.0, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    t = np.arange(0, 12, 1 / 30)
+    angle = math.radians(rate_dps) * t + 0.3
+    x = 0.2 + 1.1 * np.cos(angle) + rng.normal(0, noise_m, t.size)
+    y = 3.0 + 1.1 * np.sin(angle) + rng.normal(0, noise_m, t.size)
+    return t, x, y
+
+
+@pytest.mark.parametrize("rate_dps, direction", [(25.0, "counter-clockwise"), (-40.0, "clockwise")])
+def test_circle_fit_radius_speed_and_sense(rate_dps, direction):
+    t, x, y = _circle_track(rate_dps, noise_m=0.01)
+    fit = ov.fit_circle(t, x, y)
+    assert fit.radius_m == pytest.approx(1.1, abs=0.005)
+    assert (fit.center_x_m, fit.center_y_m) == pytest.approx((0.2, 3.0), abs=0.005)
+    assert fit.speed_mps == pytest.approx(1.1 * math.radians(abs(rate_dps)), rel=0.01)
+    assert fit.direction == direction
+    assert fit.rms_m == pytest.approx(0.01, rel=0.2)
+
+
+def test_focal_length_from_a_round_circle():
+    """Sightings of a ball driven round a circle, through a camera of known focal length: the fit finds it."""
+    t, x, y = _circle_track(30.0)
+    pixels, diameter = _ball_sightings(CAMERA, np.column_stack([x, y]))
+    camera_fit, circle = ov.fit_focal_on_circle(t, pixels, diameter)
+    assert camera_fit.camera.focal_px == pytest.approx(CAMERA.focal_px, rel=0.01)
+    assert circle.radius_m == pytest.approx(1.1, rel=0.01)
+
+
+def test_start_of_motion():
+    t = np.arange(0, 6, 0.05)
+    x = np.where(t < 3.0, 0.0, 0.2 * (t - 3.0))  # 0.2 m/s from 3 s: 5 cm after 0.25 s
+    x = x + np.where(np.arange(t.size) == 20, 0.2, 0.0)  # one wild sighting at 1 s does not start it
+    assert ov.start_of_motion_s(t, x, np.zeros_like(t), still_until_s=2.0) == pytest.approx(3.3, abs=0.051)
+
+
+def test_bad_calibration_file_is_one_line(tmp_path):
+    path = tmp_path / "run.toml"
+    path.write_text("[camera]\nfocal_px = 1000\n", encoding="utf-8")
+    with pytest.raises(ValueError, match="run.toml: missing key"):
+        ov.load_calibration(path)
