@@ -6,14 +6,14 @@ above the floor, pitched down by ``pitch_deg``, with focal length ``focal_px``. 
 origin under the camera, x to the image's right, y away from the camera along the floor, z up
 (so counter-clockwise seen from above is a positive turn).
 
-How the three numbers come from known sizes (no floor distance is known):
-- the floorboards' vanishing point (seams labelled by hand) puts the horizon at a row, which is
-  ``focal_px * tan(pitch)`` above the centre;
-- the ball (7 cm across, centre 16.5 cm up) seen at many places: its row below the horizon over its
-  diameter is (h - 0.165) / 0.07 whatever the focal length and range, which gives ``height_m``;
-- every vertical or sideways size at one place scales as f / range, so ``focal_px`` needs a length
-  along the floor: the truck's 30 s circle is round (the toy steers at a fixed lock), and its depth
-  extent equals its width only at the right focal length. The same phone filmed every run.
+How the three numbers come from known sizes (no floor distance is known, the floorboards' width neither):
+- the ball (7 cm across, centre 16.5 cm up) seen at many places: its apparent diameter gives its range
+  (2 asin(r / D)), and its ray at that range must end 16.5 cm above the floor; that fixes the height and
+  the pitch for a given focal length (:func:`fit_height_pitch`);
+- every vertical or sideways size at one place scales as f / range, so the focal length needs a length
+  along the floor: the truck's circle is round (the toy steers at a fixed lock), and its depth extent
+  equals its width only at the right focal length (:func:`fit_focal_on_circle`). The same phone filmed
+  every run, so one focal length serves all three clips.
 """
 from __future__ import annotations
 
@@ -97,8 +97,7 @@ class RunCalibration:
     ball_start_px: tuple[float, float]
     ball_start_diameter_px: float
     follower_start_px: tuple[float, float]
-    log_offset_s: Optional[float]
-    notes: dict[str, Any]
+    still_until_s: float
 
 
 def _pairs(value: Any, what: str) -> np.ndarray:
@@ -121,12 +120,12 @@ def calibration_from_dict(data: dict[str, Any]) -> RunCalibration:
         raise ValueError(f"missing key {err}") from None
     if not (100 < camera.focal_px < 10000 and 0.02 < camera.height_m < 3 and -60 < camera.pitch_deg < 60):
         raise ValueError(f"camera out of range: {camera}")
-    offset = data.get("alignment", {}).get("log_offset_s")
+    still_until_s = float(data.get("alignment", {}).get("still_until_s", 1.0))
     return RunCalibration(name=str(data.get("name", "")), camera=camera, floor_polygon_px=polygon,
                           ball_start_px=(float(ball[0]), float(ball[1])),
                           ball_start_diameter_px=float(labels["ball_start_diameter_px"]),
                           follower_start_px=(float(follower[0]), float(follower[1])),
-                          log_offset_s=None if offset is None else float(offset), notes=data.get("notes", {}))
+                          still_until_s=still_until_s)
 
 
 def load_calibration(path: str | Path) -> RunCalibration:
@@ -258,11 +257,12 @@ def track_pixels(video: str | Path, run: RunCalibration) -> np.ndarray:
     roi = detect.polygon_mask(background.shape[:2], run.floor_polygon_px)
     ball_track = detect.Tracker(run.ball_start_px, BALL_GATE_PX, run.ball_start_diameter_px)
     follower_track = detect.Tracker(run.follower_start_px, FOLLOWER_GATE_PX)
+    static = detect.ball_candidates(background, roi)
     rows = []
     for _, t_s, frame in detect.read_frames(video):
         if frame.shape[:2] != background.shape[:2]:
             raise ValueError(f"{video}: frame size changes within the clip")
-        ball = ball_track.update(detect.ball_candidates(frame, roi))
+        ball = ball_track.update(detect.moving_only(detect.ball_candidates(frame, roi), static))
         blobs = [b for b in detect.foreground_blobs(frame, background, roi) if not _in_truck_box(b, ball)]
         follower = follower_track.update(blobs)
         row = [t_s]
@@ -346,3 +346,39 @@ def start_of_motion_s(t_s: np.ndarray, x_m: np.ndarray, y_m: np.ndarray, still_u
         if run == MOVE_FRAMES:
             return float(t[k - MOVE_FRAMES + 1])
     raise ValueError("the track never leaves its rest position")
+
+
+@dataclasses.dataclass(frozen=True)
+class Alignment:
+    """Video time = log time + ``offset_s``, from the follower-to-ball distance against the logged range."""
+
+    offset_s: float
+    spread_s: float
+    rms_m: float
+    bias_m: float
+    frames: int
+
+
+def align_by_range(tracks: np.ndarray, log_t_s: np.ndarray, log_range_m: np.ndarray, guess_s: float,
+                   search_s: float = 1.0, step_s: float = 0.01) -> Alignment:
+    """The offset within ``guess_s +- search_s`` where the video's follower-to-truck distance best matches the log.
+
+    The match is the RMS of the difference less its mean (the follower's point is its chassis centre, its
+    camera sits ahead of it: a constant); ``spread_s`` is the span of offsets within 10 % of the best RMS.
+    ``log_range_m`` is NaN where the car did not see the ball.
+    """
+    distance = np.hypot(tracks[:, 1] - tracks[:, 4], tracks[:, 2] - tracks[:, 5])
+    good = np.isfinite(distance)
+    seen = np.isfinite(log_range_m)
+    scores = []
+    for offset in np.arange(guess_s - search_s, guess_s + search_s + step_s / 2, step_s):
+        video = np.interp(log_t_s[seen] + offset, tracks[good, 0], distance[good], left=np.nan, right=np.nan)
+        diff = video - log_range_m[seen]
+        diff = diff[np.isfinite(diff)]
+        if len(diff) >= 10:
+            scores.append((float(np.std(diff)), float(offset), float(np.mean(diff)), len(diff)))
+    if not scores:
+        raise ValueError("the video and the log do not overlap around the guessed offset")
+    rms, offset, bias, frames = min(scores)
+    near = [o for r, o, _, _ in scores if r <= 1.1 * rms]
+    return Alignment(offset, max(near) - min(near), rms, bias, frames)

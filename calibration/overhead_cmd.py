@@ -40,6 +40,20 @@ def plot_tracks(path: Path, tracks: np.ndarray, title: str) -> Path:
     return path
 
 
+def _print_alignment(log: Path, tracks: np.ndarray, calibration: overhead.RunCalibration) -> None:
+    """The offset of video time over the log's ``time_s``: the follower's start, then the range match."""
+    from controller.telemetry import read_telemetry
+
+    columns = read_telemetry(log)
+    range_m = np.where(columns["range_m"] > 0, columns["range_m"], np.nan)  # inf or 0: not seen
+    start_s = overhead.start_of_motion_s(tracks[:, 0], tracks[:, 4], tracks[:, 5], calibration.still_until_s)
+    match = overhead.align_by_range(tracks, columns["time_s"], range_m, start_s)
+    print(f"the follower starts moving at video {start_s:.2f} s (the log starts with it, at full throttle)")
+    print(f"video t = log time_s + {match.offset_s:.2f} s (offsets within 10 % of the best: a {match.spread_s:.2f} s "
+          f"span); follower-to-ball distance minus logged range: mean {100 * match.bias_m:+.1f} cm, "
+          f"scatter {100 * match.rms_m:.1f} cm over {match.frames} frames")
+
+
 def _overhead_track(args: argparse.Namespace) -> int:
     if not args.video.is_file():
         raise ValueError(f"{args.video}: no such video file")
@@ -52,6 +66,8 @@ def _overhead_track(args: argparse.Namespace) -> int:
     overhead.write_table(args.out / "overhead_pixels.csv", overhead.PIXEL_COLUMNS, pixels)
     csv_path = overhead.write_table(args.out / "overhead_track.csv", overhead.TRACK_COLUMNS, tracks)
     png_path = plot_tracks(args.out / "overhead_track.png", tracks, f"{calibration.name}: {args.video.name}")
+    if args.log is not None:
+        _print_alignment(args.log, tracks, calibration)
     seen_truck, seen_follower = (float(np.mean(tracks[:, k] > 0)) for k in (3, 6))
     print(f"{len(tracks)} frames; truck seen in {100 * seen_truck:.0f} %, follower in {100 * seen_follower:.0f} %")
     print(f"wrote {csv_path} and {png_path}")
@@ -64,4 +80,5 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
     cmd.add_argument("video", type=Path, help="the run's overhead.mp4")
     cmd.add_argument("--calib", type=Path, required=True, help="the run's data/overhead/RUN.toml")
     cmd.add_argument("--out", type=Path, required=True, help="folder for overhead_track.csv and overhead_track.png")
+    cmd.add_argument("--log", type=Path, help="the run's telemetry.csv: print the offset of video time over its time_s")
     cmd.set_defaults(handler=_overhead_track)

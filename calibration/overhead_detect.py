@@ -31,6 +31,7 @@ FOREGROUND_DIFF = 45
 """Largest channel difference to the background that counts as moving (0-255)."""
 FOLLOWER_AREA_PX = (150, 40000)
 BACKGROUND_FRAMES = 41
+STATIC_PX = 6.0
 GATE_GROWTH_MAX = 4
 """The search radius grows with each missed frame up to this many gates."""
 SIZE_RATIO_MAX = 1.6
@@ -111,6 +112,15 @@ def ball_candidates(frame: np.ndarray, roi: np.ndarray) -> list[Blob]:
         roundness = min(1.0, fill / (math.pi / 4)) / aspect
         out.append(Blob(u, v, 0.5 * (w + h), float(y + h), roundness))
     return out
+
+
+def moving_only(blobs: list[Blob], static: list[Blob]) -> list[Blob]:
+    """``blobs`` less those within STATIC_PX of a ``static`` one (a ball-coloured spot of the background).
+
+    The background is the clip's median, so the truck, which moves for most of each clip, is not in it;
+    a sunlit knot of the floor is.
+    """
+    return [b for b in blobs if all(math.hypot(b.u_px - s.u_px, b.v_px - s.v_px) > STATIC_PX for s in static)]
 
 
 def polygon_mask(shape: tuple[int, int], polygon_px: np.ndarray) -> np.ndarray:

@@ -93,3 +93,17 @@ def test_bad_calibration_file_is_one_line(tmp_path):
     path.write_text("[camera]\nfocal_px = 1000\n", encoding="utf-8")
     with pytest.raises(ValueError, match="run.toml: missing key"):
         ov.load_calibration(path)
+
+
+def test_align_by_range_finds_a_known_offset():
+    t_video = np.arange(0, 20, 1 / 20)
+    distance = 0.8 + 0.3 * np.sin(t_video / 1.3) + 0.1 * np.sin(t_video * 2.1)
+    tracks = np.full((t_video.size, 7), np.nan)
+    tracks[:, 0], tracks[:, 1], tracks[:, 2], tracks[:, 4], tracks[:, 5] = t_video, distance, 0, 0, 0
+    log_t = np.arange(0.1, 9, 0.1)
+    log_range = np.interp(log_t + 7.3, t_video, distance) - 0.1  # the camera sits 10 cm ahead of the centre
+    log_range[30:50] = np.nan  # a blind span
+    match = ov.align_by_range(tracks, log_t, log_range, guess_s=7.0)
+    assert match.offset_s == pytest.approx(7.3, abs=0.011)
+    assert match.bias_m == pytest.approx(0.1, abs=1e-3)
+    assert match.rms_m < 2e-3

@@ -1,0 +1,49 @@
+"""Fit the overhead cameras and measure the 30 s circle from `twin overhead-track`'s overhead_pixels.csv files.
+
+    .venv/bin/python scripts/overhead_fit.py CIRCLE_PIXELS.csv T0 T1 [OTHER_PIXELS.csv ...]
+
+The circle clip's ball sightings between T0 and T1 s (the truck circling in view) give the focal
+length (the circle is round), height and pitch; each other clip's sightings give its height and pitch
+at that focal length (the same phone). Prints the numbers that go into data/overhead/*.toml.
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from calibration import overhead as ov
+
+MIN_CONFIDENCE = 0.6
+"""Sightings used for the fits: round blobs only (motion blur and partial discs size the ball badly)."""
+
+
+def sightings(path: str, t0_s: float = -np.inf, t1_s: float = np.inf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    pixels = ov.read_table(path, ov.PIXEL_COLUMNS)
+    keep = (pixels[:, 4] >= MIN_CONFIDENCE) & (pixels[:, 0] >= t0_s) & (pixels[:, 0] <= t1_s)
+    return pixels[keep, 0], pixels[keep, 1:3], pixels[keep, 3]
+
+
+def main(argv: list[str]) -> int:
+    circle_path, t0_s, t1_s, *others = argv
+    t, ball, diameter = sightings(circle_path, float(t0_s), float(t1_s))
+    camera_fit, circle = ov.fit_focal_on_circle(t, ball, diameter)
+    focal_px = camera_fit.camera.focal_px
+    for name, path in [("circle", circle_path)] + [(p, p) for p in others]:
+        _, b, d = sightings(path) if name != "circle" else (t, ball, diameter)
+        fit = ov.fit_height_pitch(b, d, focal_px)
+        print(f"{name}: focal_px = {focal_px:.1f}, height_m = {fit.camera.height_m:.4f} +- {fit.height_sigma_m:.4f}, "
+              f"pitch_deg = {fit.camera.pitch_deg:.3f} +- {fit.pitch_sigma_deg:.3f}; ball-height residual RMS "
+              f"{100 * fit.rms_m:.1f} cm over {fit.sightings} sightings")
+    for scale in (0.9, 1.0, 1.1):
+        camera = ov.fit_height_pitch(ball, diameter, focal_px * scale).camera
+        xy = camera.to_floor(ball, ov.BALL_CENTER_HEIGHT_M)
+        c = ov.fit_circle(t, xy[:, 0], xy[:, 1])
+        print(f"  focal x {scale:.1f}: radius {c.radius_m:.3f} +- {c.radius_sigma_m:.3f} m, speed {c.speed_mps:.3f} "
+              f"+- {c.speed_sigma_mps:.3f} m/s, {c.yaw_rate_dps:+.1f} deg/s {c.direction}, centre "
+              f"({c.center_x_m:.2f}, {c.center_y_m:.2f}) m, RMS {100 * c.rms_m:.1f} cm, {c.points} points")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
