@@ -257,13 +257,13 @@ def track_pixels(video: str | Path, run: RunCalibration) -> np.ndarray:
     roi = detect.polygon_mask(background.shape[:2], run.floor_polygon_px)
     ball_track = detect.Tracker(run.ball_start_px, BALL_GATE_PX, run.ball_start_diameter_px)
     follower_track = detect.Tracker(run.follower_start_px, FOLLOWER_GATE_PX)
-    static = detect.ball_candidates(background, roi)
     rows = []
     for _, t_s, frame in detect.read_frames(video):
         if frame.shape[:2] != background.shape[:2]:
             raise ValueError(f"{video}: frame size changes within the clip")
-        ball = ball_track.update(detect.moving_only(detect.ball_candidates(frame, roi), static))
-        blobs = [b for b in detect.foreground_blobs(frame, background, roi) if not _in_truck_box(b, ball)]
+        foreground = detect.foreground_mask(frame, background, roi)
+        ball = ball_track.update(detect.moving_only(detect.ball_candidates(frame, roi), foreground))
+        blobs = [b for b in detect.foreground_blobs(foreground) if not _in_truck_box(b, ball)]
         follower = follower_track.update(blobs)
         row = [t_s]
         row += [ball.u_px, ball.v_px, ball.size_px, ball.confidence] if ball else [math.nan] * 3 + [0.0]

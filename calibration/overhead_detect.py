@@ -2,9 +2,9 @@
 
 The ball is over-exposed in these clips: a near-white disc with a yellow-green rim, green at
 least as bright as red (the sunlit wood is red above green, the couch blue above green).
-Candidates are round blobs of that colour (aspect and fill of a disc); the one nearest the
-track's prediction wins, so the sun patches' stripes and the ball's reflection in the glossy
-floor are rejected by shape and by continuity. The follower is the moving blob (difference to
+Candidates are round blobs of that colour (aspect and fill of a disc) that differ from the clip's
+median background; the one nearest the track's prediction wins, so the sun patches (static, striped)
+and the ball's reflection in the glossy floor are rejected by motion, shape and continuity. The follower is the moving blob (difference to
 the clip's median background) nearest its own prediction, away from the truck.
 """
 from __future__ import annotations
@@ -31,7 +31,8 @@ FOREGROUND_DIFF = 45
 """Largest channel difference to the background that counts as moving (0-255)."""
 FOLLOWER_AREA_PX = (150, 40000)
 BACKGROUND_FRAMES = 41
-STATIC_PX = 6.0
+MOVING_FRACTION = 0.5
+"""A ball candidate's centre patch must differ from the background this much (the sun patches do not)."""
 GATE_GROWTH_MAX = 4
 """The search radius grows with each missed frame up to this many gates."""
 SIZE_RATIO_MAX = 1.6
@@ -114,15 +115,6 @@ def ball_candidates(frame: np.ndarray, roi: np.ndarray) -> list[Blob]:
     return out
 
 
-def moving_only(blobs: list[Blob], static: list[Blob]) -> list[Blob]:
-    """``blobs`` less those within STATIC_PX of a ``static`` one (a ball-coloured spot of the background).
-
-    The background is the clip's median, so the truck, which moves for most of each clip, is not in it;
-    a sunlit knot of the floor is.
-    """
-    return [b for b in blobs if all(math.hypot(b.u_px - s.u_px, b.v_px - s.v_px) > STATIC_PX for s in static)]
-
-
 def polygon_mask(shape: tuple[int, int], polygon_px: np.ndarray) -> np.ndarray:
     """A bool mask of ``shape`` (rows, columns), True inside ``polygon_px`` ((N, 2) of u, v)."""
     mask = np.zeros(shape, np.uint8)
@@ -146,10 +138,27 @@ def median_background(video: str | Path, count: int = BACKGROUND_FRAMES) -> np.n
     return np.median(np.stack(frames), axis=0).astype(np.uint8)
 
 
-def foreground_blobs(frame: np.ndarray, background: np.ndarray, roi: np.ndarray) -> list[Blob]:
-    """Moving blobs: the frame's difference to ``background``, cleaned, inside ``roi``."""
+def foreground_mask(frame: np.ndarray, background: np.ndarray, roi: np.ndarray) -> np.ndarray:
+    """Pixels that differ from ``background`` (what moves, or stood still for less than half the clip)."""
     diff = np.abs(frame.astype(np.int16) - background.astype(np.int16)).max(axis=2) > FOREGROUND_DIFF
-    mask = cv2.morphologyEx((diff & roi).astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    return (diff & roi)
+
+
+def moving_only(blobs: list[Blob], foreground: np.ndarray) -> list[Blob]:
+    """``blobs`` whose centre's neighbourhood is mostly ``foreground``: a sunlit knot of the floor is not."""
+    out = []
+    for blob in blobs:
+        half = max(2, int(blob.size_px / 4))
+        u, v = int(round(blob.u_px)), int(round(blob.v_px))
+        patch = foreground[max(v - half, 0):v + half + 1, max(u - half, 0):u + half + 1]
+        if patch.size and patch.mean() >= MOVING_FRACTION:
+            out.append(blob)
+    return out
+
+
+def foreground_blobs(foreground: np.ndarray) -> list[Blob]:
+    """Moving blobs of a :func:`foreground_mask`, cleaned of specks and holes."""
+    mask = cv2.morphologyEx(foreground.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((9, 9), np.uint8))
     return [Blob(cx, cy, math.sqrt(area), float(y + h), min(1.0, area / 2000.0))
             for cx, cy, x, y, w, h, area in _components(mask > 0, FOLLOWER_AREA_PX)]
@@ -169,7 +178,7 @@ class Tracker:
     def update(self, blobs: list[Blob]) -> Optional[Blob]:
         """The blob this track takes in this frame, or None (then it coasts)."""
         predicted = self.position + self.velocity
-        gate = self.gate_px * min(1 + self.missed, GATE_GROWTH_MAX)
+        gate = max(self.gate_px, 2 * (self.size_px or 0)) * min(1 + self.missed, GATE_GROWTH_MAX)
         best, best_cost = None, math.inf
         for blob in blobs:
             distance = math.hypot(blob.u_px - predicted[0], blob.v_px - predicted[1])
