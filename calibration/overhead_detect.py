@@ -11,11 +11,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from pathlib import Path
 from typing import Iterator, Optional
 
 import cv2
 import numpy as np
+
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+"""FFmpeg's own complaints about a broken file ("moov atom not found") stay quiet: the ValueError says it in one line."""
 
 BALL_GREEN_OVER_BLUE = 12
 """Green minus blue of a ball pixel (0-255): the rim is yellow-green, the white core still leans yellow."""
