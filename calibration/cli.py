@@ -224,5 +224,9 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     mot.add_argument("--out", type=Path, help="write a params file with the fitted motion constants")
     mot.set_defaults(handler=_motion_fit)
 
+    from calibration.replay_cli import add_replay_duties
+
+    add_replay_duties(subparsers)
+
     from calibration.overhead_cmd import add_command as add_overhead_track
     add_overhead_track(subparsers)

@@ -65,13 +65,19 @@ class TelemetryRecord:
     """Eq. 21, d_t."""
     command_angle_deg: float
     """Eq. 21, phi_s."""
+    stop_reason: str
+    """Why the step commanded a stop: "" (the law steered), ``coast_limit``, ``no_ball``, ``not_finite``."""
 
 
 COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(TelemetryRecord))
 """The controller's columns, in file order."""
 
-_BOOL_COLUMNS = frozenset(f.name for f in fields(TelemetryRecord) if f.type == "bool")
-_INT_COLUMNS = frozenset(f.name for f in fields(TelemetryRecord) if f.type == "int")
+_KINDS = {f.name: f.type for f in fields(TelemetryRecord)}
+TEXT_COLUMNS: frozenset[str] = frozenset(name for name, kind in _KINDS.items() if kind == "str")
+"""Columns that hold text: the record's ``str`` fields. Every other column, of the record
+or not (a twin's ground truth, the 2019 car's log), must hold numbers or booleans."""
+_BOOL_WORDS = {"1": True, "0": False, "true": True, "false": False}
+"""Boolean cells: this writer's 1/0, the 2019 car's True/False."""
 
 
 def format_value(value: Any) -> str:
@@ -131,47 +137,99 @@ class TelemetryWriter:
         self.close()
 
 
-def _column_array(name: str, cells: list[str]) -> np.ndarray:
-    if name in _BOOL_COLUMNS:
-        return np.array([c.strip().lower() in ("1", "true") for c in cells], dtype=bool)
-    if name in _INT_COLUMNS:
-        return np.array([int(float(c)) for c in cells], dtype=np.int64)
+def _text(cell: str) -> str:
+    if "\0" in cell:
+        raise ValueError("NUL byte in text")
+    return cell
+
+
+def _flag(cell: str) -> bool:
+    flag = _BOOL_WORDS.get(cell.strip().lower())
+    if flag is None:
+        raise ValueError(f"{cell[:40]!r} is not a boolean (1/0 or true/false)")
+    return flag
+
+
+def _number(cell: str) -> float:
     try:
-        return np.array([float(c) for c in cells], dtype=np.float64)
+        return float(cell)
     except ValueError:
-        return np.array(cells, dtype=object)
+        raise ValueError(f"{cell[:40]!r} is not a number") from None
+
+
+def _whole(cell: str) -> int:
+    value = _number(cell)
+    if not (value.is_integer() and abs(value) <= 2**53):
+        raise ValueError(f"{cell[:40]!r} is not a whole number")
+    return int(value)
+
+
+_PARSERS = {"str": (_text, object), "bool": (_flag, bool), "int": (_whole, np.int64), "float": (_number, np.float64)}
+"""Column kind -> (cell parser raising ``ValueError`` with the reason, array dtype)."""
+
+
+def _kind(name: str, first_cell: str) -> str:
+    """The record's type of a column; outside the record, bool if its first cell is true/false, else float."""
+    kind = _KINDS.get(name)
+    if kind is None:
+        return "bool" if first_cell.strip().lower() in ("true", "false") else "float"
+    return kind if kind in _PARSERS else "float"
+
+
+def _parse(lines: Iterable[str], source: str) -> dict[str, np.ndarray]:
+    """Columns of CSV lines, converted cell by cell as they are read (no copy of the text is kept)."""
+    reader = csv.reader(lines)
+    try:
+        return _parse_rows(reader, source)
+    except csv.Error as err:  # a cell longer than csv.field_size_limit(), a stray quote
+        raise ValueError(f"{source}:{reader.line_num}: {err}") from None
+
+
+def _parse_rows(reader: Any, source: str) -> dict[str, np.ndarray]:
+    header = next(reader, None)
+    if header is None:
+        raise ValueError(f"{source}: empty telemetry file: no header")
+    kinds: Optional[list[str]] = None
+    values: list[list[Any]] = [[] for _ in header]
+    for row in reader:
+        if len(row) != len(header):
+            raise ValueError(f"{source}:{reader.line_num}: {len(row)} cells, header has {len(header)}")
+        if kinds is None:
+            kinds = [_kind(name, cell) for name, cell in zip(header, row)]
+        for j, cell in enumerate(row):
+            try:
+                values[j].append(_PARSERS[kinds[j]][0](cell))
+            except ValueError as err:
+                raise ValueError(f"{source}:{reader.line_num}: column {header[j]!r}: {err}") from None
+    kinds = kinds or [_kind(name, "") for name in header]
+    return {name: np.array(column, dtype=_PARSERS[kind][1]) for name, kind, column in zip(header, kinds, values)}
 
 
 def read_telemetry(path: str | Path) -> dict[str, np.ndarray]:
-    """Columns of a telemetry CSV as arrays (bool, int64, float64, or object for text).
+    """Columns of a telemetry CSV as arrays (bool, int64, float64, or object for ``TEXT_COLUMNS``).
 
-    A file that is not UTF-8, empty or ragged raises ``ValueError`` starting with its path.
+    A file that is not UTF-8, empty, ragged, or with a cell that does not fit its column
+    raises ``ValueError`` ``path:line: ...``.
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, encoding="utf-8", newline="") as f:
+            return _parse(f, str(path))
     except UnicodeDecodeError:
         raise ValueError(f"{path}: not UTF-8 text; expected a telemetry CSV") from None
-    try:
-        return parse_telemetry(text)
-    except ValueError as err:
-        raise ValueError(f"{path}: {err}") from None
 
 
-def parse_telemetry(text: str) -> dict[str, np.ndarray]:
-    """Columns of telemetry CSV text; raises ``ValueError`` on a ragged file."""
-    rows = list(csv.reader(io.StringIO(text)))
-    if not rows:
-        raise ValueError("empty telemetry file: no header")
-    header, body = rows[0], rows[1:]
-    for i, row in enumerate(body, start=2):
-        if len(row) != len(header):
-            raise ValueError(f"telemetry line {i}: {len(row)} cells, header has {len(header)}")
-    return {name: _column_array(name, [row[j] for row in body]) for j, name in enumerate(header)}
+def parse_telemetry(text: str, source: str = "telemetry") -> dict[str, np.ndarray]:
+    """Columns of telemetry CSV text, checked as ``read_telemetry`` checks a file (``source`` names it)."""
+    return _parse(io.StringIO(text, newline=""), source)
 
 
 def records_to_columns(records: Iterable[TelemetryRecord]) -> dict[str, np.ndarray]:
     """The same columns as ``read_telemetry`` gives, from records in memory."""
     records = list(records)
-    return {name: _column_array(name, [format_value(getattr(r, name)) for r in records]) for name in COLUMNS}
+    columns = {}
+    for name in COLUMNS:
+        parse, dtype = _PARSERS[_kind(name, "")]
+        columns[name] = np.array([parse(format_value(getattr(r, name))) for r in records], dtype=dtype)
+    return columns
 
