@@ -382,3 +382,54 @@ def align_by_range(tracks: np.ndarray, log_t_s: np.ndarray, log_range_m: np.ndar
     rms, offset, bias, frames = min(scores)
     near = [o for r, o, _, _ in scores if r <= 1.1 * rms]
     return Alignment(offset, max(near) - min(near), rms, bias, frames)
+
+
+# ---------------------------------------------------------------- a log-based path against the video
+
+@dataclasses.dataclass(frozen=True)
+class PathError:
+    """A path in another floor frame against the video's track, after the rigid move that best fits the anchors."""
+
+    rotation_deg: float
+    shift_m: tuple[float, float]
+    anchor_rms_m: float
+    rms_m: float
+    max_m: float
+    points: int
+
+
+def rigid_fit(source_xy: np.ndarray, target_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotation matrix R and shift t that minimise |R source + t - target| (Kabsch, no reflection, no scale)."""
+    src_mean, dst_mean = source_xy.mean(axis=0), target_xy.mean(axis=0)
+    u, _, vt = np.linalg.svd((source_xy - src_mean).T @ (target_xy - dst_mean))
+    d = np.sign(np.linalg.det(vt.T @ u.T))
+    rotation = vt.T @ np.diag([1.0, d]) @ u.T
+    return rotation, dst_mean - rotation @ src_mean
+
+
+def _at_video_times(t_s: np.ndarray, xy: np.ndarray, video_t_s: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.interp(video_t_s, t_s, xy[:, k], left=np.nan, right=np.nan) for k in (0, 1)])
+
+
+def path_error(tracks: np.ndarray, offset_s: float, anchor_t_s: np.ndarray, anchor_xy: np.ndarray,
+               path_t_s: np.ndarray, path_xy: np.ndarray) -> PathError:
+    """The error of ``path_xy`` (log time ``path_t_s``, any floor frame) against the video's truck track.
+
+    The frames are tied by the follower: ``anchor_xy`` (its log-frame positions at log times ``anchor_t_s``)
+    is moved rigidly onto the video's follower track, and the same move is applied to the path. Log time
+    plus ``offset_s`` is video time.
+    """
+    video_t = tracks[:, 0]
+    anchors = _at_video_times(anchor_t_s + offset_s, anchor_xy, video_t)
+    use = np.all(np.isfinite(anchors), axis=1) & np.isfinite(tracks[:, 4]) & np.isfinite(tracks[:, 5])
+    if use.sum() < 3:
+        raise ValueError("fewer than 3 frames where both the video and the log place the follower")
+    rotation, shift = rigid_fit(anchors[use], tracks[use, 4:6])
+    anchor_rms = float(np.sqrt(np.mean(np.sum((anchors[use] @ rotation.T + shift - tracks[use, 4:6]) ** 2, axis=1))))
+    path = _at_video_times(path_t_s + offset_s, path_xy, video_t) @ rotation.T + shift
+    both = np.all(np.isfinite(path), axis=1) & np.isfinite(tracks[:, 1]) & np.isfinite(tracks[:, 2])
+    if both.sum() < 3:
+        raise ValueError("fewer than 3 frames where both the video and the path place the truck")
+    error = np.hypot(*(path[both] - tracks[both, 1:3]).T)
+    return PathError(math.degrees(math.atan2(rotation[1, 0], rotation[0, 0])), (float(shift[0]), float(shift[1])),
+                     anchor_rms, float(np.sqrt(np.mean(error ** 2))), float(error.max()), int(both.sum()))

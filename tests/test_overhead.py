@@ -107,3 +107,24 @@ def test_align_by_range_finds_a_known_offset():
     assert match.offset_s == pytest.approx(7.3, abs=0.011)
     assert match.bias_m == pytest.approx(0.1, abs=1e-3)
     assert match.rms_m < 2e-3
+
+
+def test_path_error_undoes_a_rigid_move_and_measures_the_rest():
+    t_video = np.arange(0, 10, 0.05)
+    follower = np.column_stack([0.1 * t_video, 1.0 + 0.05 * t_video ** 1.5])
+    truck = np.column_stack([0.5 * np.cos(t_video / 3), 2.0 + 0.5 * np.sin(t_video / 3)])
+    tracks = np.column_stack([t_video, truck, np.ones_like(t_video), follower, np.ones_like(t_video)])
+    angle = math.radians(35.0)
+    rot = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+    shift = np.array([-1.0, 0.4])
+    offset_s = 2.0
+    log_t = t_video[40:] - offset_s  # the log covers video 2 s to the end
+
+    def to_log(xy: np.ndarray) -> np.ndarray:
+        return (xy - shift) @ rot  # the inverse of p -> rot @ p + shift
+
+    path = to_log(truck[40:]) + np.array([0.03, 0.04])  # a 5 cm error on the truck
+    err = ov.path_error(tracks, offset_s, log_t, to_log(follower[40:]), log_t, path)
+    assert err.rotation_deg == pytest.approx(35.0, abs=1e-6)
+    assert err.anchor_rms_m < 1e-9
+    assert err.rms_m == pytest.approx(0.05, abs=1e-6) and err.max_m == pytest.approx(0.05, abs=1e-6)
