@@ -229,3 +229,6 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     from calibration.replay_cli import add_replay_duties
 
     add_replay_duties(subparsers)
+
+    from calibration.overhead_cmd import add_command as add_overhead_track
+    add_overhead_track(subparsers)
