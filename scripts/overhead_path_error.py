@@ -12,11 +12,13 @@ import sys
 
 import numpy as np
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
-from calibration import overhead as ov
-from calibration.leader_path import reconstruct
-from calibration.replay_duties import replay_run
-from controller.telemetry import read_telemetry
+from twin.gl import choose_backend
+
+choose_backend()  # a program: the OpenGL backend before MuJoCo loads
+from calibration import overhead as ov  # noqa: E402
+from calibration.leader_path import reconstruct  # noqa: E402
+from calibration.replay_duties import replay_run  # noqa: E402
+from controller.telemetry import read_telemetry  # noqa: E402
 
 CAMERA_AHEAD_M = 0.121
 """models/follower: camera ``onboard`` at x = 0.121 m of the chassis origin."""
