@@ -192,3 +192,12 @@ def test_the_twin_command_chooses_the_gl_backend_before_mujoco_loads(tmp_path):
                           "--out", str(tmp_path)], cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "telemetry.csv").is_file()
+
+
+def test_a_logged_clock_gives_the_logged_times_then_none():
+    from twin.camera import LoggedClock
+    clock = LoggedClock([0.12, 0.19, 0.29])
+    assert [clock.next_s() for _ in range(4)] == [0.12, 0.19, 0.29, math.inf]
+    for bad in ([], [0.1, 0.1], [-0.1, 0.2], [0.1, float("nan")]):
+        with pytest.raises(ValueError, match="frame times"):
+            LoggedClock(bad)

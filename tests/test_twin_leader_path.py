@@ -27,3 +27,14 @@ def test_a_bad_leader_path_file_is_one_line_naming_it(tmp_path, text, message):
     with pytest.raises(ValueError, match=message) as err:
         read_leader_path(tmp_path / "p.csv")
     assert str(tmp_path / "p.csv") in str(err.value) and "\n" not in str(err.value)
+
+
+def test_the_path_driver_puts_the_truck_where_the_path_says():
+    from twin.leader import PathDriver
+    path = LeaderPath(np.array([0.0, 0.1, 0.2]), np.array([0.0, 1.0, 2.0]), np.zeros(3),
+                      np.array([170.0, -170.0, -160.0]), np.ones(3, bool))
+    driver = PathDriver(path)
+    driver.step(None, 0.0, 0.05)
+    assert tuple(driver.pose) == pytest.approx((0.5, 0.0, -180.0))  # across +-180 the short way round
+    driver.step(None, 0.05, 0.05)
+    assert tuple(driver.pose) == (1.0, 0.0, -170.0)  # a row's own values, exactly

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Sequence
 
 import cv2
 import mujoco
@@ -89,6 +89,20 @@ class FrameClock:
         step = self.interval_s + self.jitter_s * self.rng.standard_normal()
         self.t_s += max(step, 0.5 * self.interval_s)
         return self.t_s
+
+
+class LoggedClock:
+    """Capture times read from a recorded run: each logged time once, then none (``inf``)."""
+
+    def __init__(self, times_s: Sequence[float]) -> None:
+        times = np.asarray(times_s, dtype=float)
+        if len(times) == 0 or not np.all(np.isfinite(times)) or times[0] < 0 or np.any(np.diff(times) <= 0):
+            raise ValueError("frame times: must be finite, from 0 on and increasing")
+        self._times = iter(times.tolist())
+
+    def next_s(self) -> float:
+        """The next logged capture time; ``inf`` after the last."""
+        return next(self._times, math.inf)
 
 
 class AutoExposure:

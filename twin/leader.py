@@ -9,6 +9,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+from twin.leader_path import LeaderPath
 from twin.physics import Pose2D, TwinPhysics
 
 
@@ -98,3 +99,23 @@ class LeaderDriver:
             self.x_m += self.speed_mps * math.cos(self.yaw_rad) * h
             self.y_m += self.speed_mps * math.sin(self.yaw_rad) * h
             self.yaw_rad += yaw_rate * h
+
+
+class PathDriver:
+    """The truck moved along a recorded path (``twin.leader_path``) instead of driven by commands.
+
+    The same ``step``/``pose`` as ``LeaderDriver``; the program is ignored: the path says where
+    the truck was at each time.
+    """
+
+    def __init__(self, path: LeaderPath) -> None:
+        self.path = path
+        self.t_s = 0.0
+
+    @property
+    def pose(self) -> Pose2D:
+        return Pose2D(*self.path.pose_at(self.t_s))
+
+    def step(self, program: Callable[[float], LeaderCommand], t_s: float, dt_s: float) -> None:
+        """Move to the path's pose at ``t_s + dt_s``."""
+        self.t_s = t_s + dt_s

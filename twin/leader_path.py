@@ -37,7 +37,11 @@ class LeaderPath:
             raise ValueError("leader path: x_m, y_m and yaw_deg must be finite")
 
     def pose_at(self, t_s: float) -> tuple[float, float, float]:
-        """(x_m, y_m, yaw_deg) at ``t_s``, linear between rows (the heading along the shorter way round)."""
+        """(x_m, y_m, yaw_deg) at ``t_s``: a row's own values at its time, linear between rows (the
+        heading along the shorter way round), the first or last row outside them."""
+        row = int(np.searchsorted(self.t_s, t_s))
+        if row < len(self.t_s) and self.t_s[row] == t_s:
+            return float(self.x_m[row]), float(self.y_m[row]), float(self.yaw_deg[row])
         x = float(np.interp(t_s, self.t_s, self.x_m))
         y = float(np.interp(t_s, self.t_s, self.y_m))
         yaw = np.degrees(np.unwrap(np.radians(self.yaw_deg)))
