@@ -55,6 +55,9 @@ class TwinDrive:
     """True yaw rate (the chassis gyro) at each frame."""
     x_m: np.ndarray
     y_m: np.ndarray
+    camera_x_m: np.ndarray
+    camera_y_m: np.ndarray
+    """The onboard camera's position on the floor (ahead of the chassis origin)."""
     bumped: np.ndarray
     """The bumper touched the room at the frame."""
 
@@ -83,7 +86,7 @@ def drive_logged_duties(t_s: np.ndarray, duty_left: np.ndarray, duty_right: np.n
     timestep_s = float(twin.model.opt.timestep)
     n = len(t_s)
     frames = np.empty((n, camera.height_px, camera.width_px, 3), np.uint8)
-    yaw, gyro, x, y = (np.empty(n) for _ in range(4))
+    yaw, gyro, x, y, camera_x, camera_y = (np.empty(n) for _ in range(6))
     bumped = np.zeros(n, dtype=bool)
     step, previous_s = 0, 0.0
     try:
@@ -95,13 +98,14 @@ def drive_logged_duties(t_s: np.ndarray, duty_left: np.ndarray, duty_right: np.n
             frames[i] = onboard.capture(twin.data.ptr, t - previous_s)
             pose = twin.follower_pose()
             yaw[i], x[i], y[i] = pose.yaw_deg, pose.x_m, pose.y_m
+            camera_x[i], camera_y[i] = twin.camera_position()[:2]
             gyro[i] = twin.follower_yaw_rate_dps()
             bumped[i] = twin.follower_bumped()
             twin.set_duties(*duties[i])
             previous_s = t
     finally:
         onboard.close()
-    return TwinDrive(frames, np.rad2deg(np.unwrap(np.deg2rad(yaw))), gyro, x, y, bumped)
+    return TwinDrive(frames, np.rad2deg(np.unwrap(np.deg2rad(yaw))), gyro, x, y, camera_x, camera_y, bumped)
 
 
 FRAME_COLUMNS = ("frame", "t_s", "duty_left", "duty_right",

@@ -263,6 +263,18 @@ class RecordedRun:
         """(H, W) of the camera frames."""
         return DEFAULT_FRAME_SHAPE if self.camera is None else self.camera.shape[1:3]
 
+    @property
+    def kalman_on(self) -> Optional[bool]:
+        """Whether the filter drove the car: this project's ``kalman_on`` column; for the 2019 log, its
+        stand-ins for a frame without the ball (``nan``/``inf`` with the filter on, ``0.000`` with it
+        off). None when the log cannot tell (the 2019 car saw the ball in every frame)."""
+        if "kalman_on" in self.log:
+            return bool(np.asarray(self.log["kalman_on"], bool).any())
+        blind = ~self.log["visible"]
+        if "range_m" not in self.log or not blind.any():
+            return None
+        return not bool(np.all(np.isfinite(np.asarray(self.log["range_m"], float)[blind])))
+
 
 def load_run(run_dir: str | Path) -> RecordedRun:
     """Read a run folder's telemetry and check its frames; raises ``ValueError`` with the reason."""
