@@ -25,8 +25,8 @@ from calibration.open_loop import TwinFloor
 from calibration.physics_fit import PhysicsFit, fit_physics
 from calibration.table import Row, finite_or_none, table_rows
 from calibration.twin_camera import TwinCamera, measure_twin_camera
-from controller.params import Params, dumps_params, params_to_dict
-from twin.physics_params import FollowerPhysics, dumps_physics
+from controller.params import Params, params_to_dict
+from twin.physics_params import FollowerPhysics, params_text
 
 MAX_EVALUATIONS = 100
 """Twin evaluations the physical fit may spend (each about ten open-loop runs, 0.3 s)."""
@@ -84,14 +84,8 @@ def calibrate(measurements: Measurements, base: Params, start: FollowerPhysics, 
     return Calibration(fit.physics, params, fit, motion, camera, rows, time.perf_counter() - began)
 
 
-def params_text(params: Params, physics: FollowerPhysics, header: Optional[str] = None) -> str:
-    """A complete params file: every controller table, then ``[twin]``."""
-    comment = "".join(f"# {line}\n" for line in header.splitlines()) + "\n" if header else ""
-    return comment + dumps_params(params) + "\n" + dumps_physics(physics)
-
-
 def write_params_file(path: str | Path, params: Params, physics: FollowerPhysics, header: Optional[str] = None) -> Path:
-    """Write ``params_text`` to ``path``."""
+    """Write ``twin.physics_params.params_text`` to ``path``."""
     path = Path(path)
     path.write_text(params_text(params, physics, header), encoding="utf-8")
     return path

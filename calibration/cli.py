@@ -5,7 +5,8 @@
     twin camera-fit photos/ [--out params.toml]
     twin motion-fit run1/telemetry.csv run2/telemetry.csv [--out params.toml]
 
-``add_commands(subparsers)`` adds them to the ``twin`` parser; each sets ``handler(args) -> int``.
+``add_commands(subparsers)`` adds them to the ``twin`` parser (``cli``); each sets ``handler(args) -> int``.
+This module imports no MuJoCo at its top (``twin --help`` reads it): the handlers import what they use.
 Bad input raises ``ValueError`` (or ``OSError``), which ``twin`` turns into one line and exit code 2.
 """
 from __future__ import annotations
@@ -15,9 +16,12 @@ import dataclasses
 import math
 import sys
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
-from twin.sim import ORIGIN, Motion, Pose2D
+from twin.pose import ORIGIN, Pose2D
+
+if TYPE_CHECKING:
+    from twin.sim import Motion
 
 DRIVE_STARTS = (Pose2D(-2.4, -1.0, 0.0), ORIGIN)
 """Where ``twin drive`` starts: west, with 5.2 m of free floor ahead between the shelf and the

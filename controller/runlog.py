@@ -13,6 +13,7 @@ from typing import Optional
 
 import numpy as np
 
+from controller.runfolder import check_complete
 from controller.telemetry import read_telemetry
 
 LOG2019_COLUMNS = {
@@ -60,6 +61,7 @@ class RecordedRun:
 def load_run(run_dir: str | Path) -> RecordedRun:
     """Read a run folder; raises ``ValueError`` with the reason when it is not one."""
     path = Path(run_dir)
+    check_complete(path)
     csv_path = path / "telemetry.csv"
     if not csv_path.is_file():
         raise ValueError(f"{path}: no telemetry.csv (a run folder holds frames.npz and telemetry.csv)")

@@ -17,7 +17,7 @@ import pytest
 from calibration.measurements import DEFAULT_MEASUREMENTS
 from controller import Follower, preset
 from controller.telemetry import TelemetryWriter, read_telemetry
-from twin.cli import EXIT_USAGE, main
+from cli import EXIT_USAGE, main
 
 BROKEN_LINE = 6
 """The telemetry line (header = 1) the edits break."""

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from controller.telemetry import read_telemetry
-from twin.cli import main
+from cli import main
 from tests.videos import read_video
 from twin.render import frame_rates_hz, _pose
 

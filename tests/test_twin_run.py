@@ -2,8 +2,10 @@
 import dataclasses
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 
 import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import numpy as np
@@ -13,7 +15,7 @@ from controller.params import preset
 from controller.runlog import load_run
 from controller.telemetry import COLUMNS, read_telemetry
 from tests.conftest import REPO
-from twin.cli import main
+from cli import main
 from twin.run import TRUTH_COLUMNS, RunConfig, run
 from twin.scenarios import SCENARIOS, get_scenario
 
@@ -114,12 +116,40 @@ def test_cli_runs_and_prints_one_line(tmp_path, capsys):
     (["run", "figure-eight"], "unknown scenario 'figure-eight'; choose one of circle"),
     (["run", "straight", "--preset", "fast"], "unknown preset 'fast'"),
     (["run", "straight", "--camera-hz", "100"], "rate_hz: must be in [1, 30]"),
-    (["run", "straight", "--duration", "-1"], "duration_s: must be > 0"),
+    (["run", "straight", "--duration", "-1"], "--duration: must be in (0, 3600] s, got -1.0"),
+    (["run", "straight", "--duration", "inf"], "--duration: must be in (0, 3600] s, got inf"),
+    (["run", "straight", "--duration", "nan"], "--duration: must be in (0, 3600] s, got nan"),
+    (["run", "straight", "--duration", "1e9"], "--duration: must be in (0, 3600] s, got 1000000000.0"),
+    (["run", "straight", "--seed", "-1"], "--seed: must be a whole number >= 0, got -1"),
+    (["run", "straight", "--overhead-factor", "0"], "--overhead-factor: must be a whole number >= 1, got 0"),
 ])
 def test_cli_errors_are_one_line_and_exit_2(argv, message, capsys, tmp_path):
     assert main(argv + ["--out", str(tmp_path), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("twin: ") and message in err and "Traceback" not in err
+    assert len(err.splitlines()) == 1 and not any(tmp_path.iterdir())  # refused before the run began
+
+
+def test_cli_out_naming_a_file_is_one_line_without_errno(tmp_path, capsys):
+    out = tmp_path / "notes.txt"
+    out.write_text("mine")
+    assert main(["run", "straight", "--duration", "1", "--out", str(out), "--quiet"]) == 2
+    assert capsys.readouterr().err == f"twin: --out {out}: is a file, expected a folder\n"
+    assert out.read_text() == "mine"
+
+
+@pytest.mark.parametrize("command", ["render", "replay"])
+def test_render_and_replay_name_a_missing_folder(tmp_path, capsys, command):
+    missing = tmp_path / "no-such-run"
+    if command == "render":
+        assert main(["render", str(missing)]) == 2
+        err = capsys.readouterr().err
+    else:
+        out = subprocess.run([sys.executable, "-m", "controller.replay", str(missing)], cwd=REPO,
+                             capture_output=True, text=True, timeout=60)
+        assert out.returncode == 2
+        err = out.stderr
+    assert err.strip().endswith(f"{missing}: no such run folder") and len(err.splitlines()) == 1, err
 
 
 def test_cli_bad_params_file_names_the_field(tmp_path, capsys):
@@ -131,7 +161,116 @@ def test_cli_bad_params_file_names_the_field(tmp_path, capsys):
 
 def test_cli_without_opengl_says_what_to_install(tmp_path):
     env = dict(os.environ, MUJOCO_GL="disable")
-    out = subprocess.run([sys.executable, "-m", "twin.cli", "run", "straight", "--duration", "1",
+    out = subprocess.run([sys.executable, "-m", "cli", "run", "straight", "--duration", "1",
                           "--out", str(tmp_path)], cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 2
     assert "apt-get install" in out.stderr and "Traceback" not in out.stderr
+
+
+# ---------------------------------------------------------------- the run folder
+
+def test_a_rerun_leaves_no_stale_output_and_keeps_the_users_files(tmp_path):
+    first = RunConfig(get_scenario("straight"), PAPER, seed=1, duration_s=1.5, save_frames=True)
+    run(first, tmp_path)
+    (tmp_path / "notes.txt").write_text("mine")
+    assert (tmp_path / "frames.npz").is_file()
+    run(dataclasses.replace(first, seed=2, save_frames=False), tmp_path)
+    assert not (tmp_path / "frames.npz").exists()  # the old frames would not match the new telemetry
+    assert json.loads((tmp_path / "summary.json").read_text())["seed"] == 2
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".run.lock", "notes.txt", "params.toml",
+                                                          "summary.json", "telemetry.csv"]
+
+
+def test_summary_and_params_toml_say_how_to_run_it_again(tmp_path):
+    from controller.params import load_params
+    from twin.camera import CameraConfig
+    from twin.physics_params import load_physics, model_physics
+
+    given = tmp_path / "mine.toml"
+    given.write_text("[steering]\ndesired_range_m = 0.5\n[twin]\nbattery_emf_v = 8.5\n")
+    out = tmp_path / "run"
+    assert main(["run", "straight", "--duration", "1.5", "--preset", "flown2019", "--params", str(given),
+                 "--latency", "0.05", "--jitter", "0.01", "--camera-hz", "12", "--no-kalman",
+                 "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["preset"], summary["params_file"]) == ("flown2019", str(given.resolve()))
+    assert (summary["latency_s"], summary["jitter_s"], summary["camera_hz"]) == (0.05, 0.01, 12.0)
+    params = load_params(out / "params.toml")  # every field, whatever the base
+    expected = load_params(given, base=preset("flown2019"))
+    assert params == dataclasses.replace(expected, tracker=dataclasses.replace(expected.tracker, enabled=False))
+    assert load_physics(out / "params.toml") == dataclasses.replace(model_physics(), battery_emf_v=8.5)
+    # the recorded params and camera give the same telemetry bytes again
+    again = RunConfig(get_scenario("straight"), params, CameraConfig(rate_hz=12.0, jitter_s=0.01, latency_s=0.05),
+                      duration_s=1.5, physics=load_physics(out / "params.toml"))
+    run(again, tmp_path / "again")
+    assert (tmp_path / "again" / "telemetry.csv").read_bytes() == (out / "telemetry.csv").read_bytes()
+
+
+def test_the_columns_in_memory_are_the_columns_of_the_csv(tmp_path):
+    result = run(RunConfig(get_scenario("sporadic-obscuration"), PAPER, duration_s=3.0), tmp_path)
+    from_csv = read_telemetry(tmp_path / "telemetry.csv")
+    assert list(result.columns) == list(from_csv)
+    for name, values in from_csv.items():
+        assert np.array_equal(result.columns[name], values), name
+        assert name not in COLUMNS or result.columns[name].dtype == values.dtype, name
+    assert result.columns["sheet_raised"].dtype == bool and result.columns["sheet_raised"].any()
+
+
+def test_duration_is_capped_at_an_hour():
+    with pytest.raises(ValueError, match=r"duration_s: must be in \(0, 3600\] s, got 3601"):
+        run(RunConfig(get_scenario("straight"), PAPER, duration_s=3601))
+
+
+LONG_RUN = """
+import signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)  # as at a terminal, even if started in the background
+from cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def _start_long_run(out_dir, *extra):
+    """A `twin run` that would take minutes, once it is writing its telemetry."""
+    process = subprocess.Popen([sys.executable, "-c", LONG_RUN, "run", "circle", "--duration", "3000", "--quiet",
+                                "--out", str(out_dir), *extra], cwd=REPO, env=dict(os.environ),
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (out_dir / "telemetry.part.csv").is_file():
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline, "the run did not start"
+        time.sleep(0.05)
+    time.sleep(0.3)
+    return process
+
+
+def test_a_second_run_into_a_busy_folder_is_refused_and_a_killed_run_stays_marked(tmp_path, capsys):
+    from controller.runfolder import INCOMPLETE_MARKER
+
+    out = tmp_path / "busy"
+    first = _start_long_run(out)
+    try:
+        assert main(["run", "straight", "--duration", "1", "--out", str(out), "--quiet"]) == 2
+        assert capsys.readouterr().err == (f"twin: {out}: another run is writing into this folder; "
+                                           "wait for it or choose another folder\n")
+        assert (out / "telemetry.part.csv").is_file() and (out / INCOMPLETE_MARKER).is_file()
+    finally:
+        first.kill()  # SIGKILL: no clean-up runs
+        first.communicate()
+    assert (out / INCOMPLETE_MARKER).is_file() and not (out / "telemetry.csv").exists()
+    with pytest.raises(ValueError, match="an incomplete run"):
+        load_run(out)
+    assert main(["render", str(out)]) == 2
+    assert "an incomplete run (INCOMPLETE is present" in capsys.readouterr().err
+    run(RunConfig(get_scenario("straight"), PAPER, duration_s=1.0), out)  # a new run takes the folder over
+    assert sorted(p.name for p in out.iterdir()) == [".run.lock", "params.toml", "summary.json", "telemetry.csv"]
+
+
+def test_ctrl_c_is_one_line_exit_130_and_leaves_no_partial_file(tmp_path):
+    out = tmp_path / "stopped"
+    process = _start_long_run(out, "--video")
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130
+    assert err == "twin: interrupted (Ctrl-C)\n"
+    assert sorted(p.name for p in out.iterdir()) == [".run.lock"]  # no telemetry, no run.mp4, no mark

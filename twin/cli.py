@@ -1,4 +1,4 @@
-"""The ``twin`` command: run scenarios of the digital twin, render their videos, run the report.
+"""The twin's subcommands of ``twin``: run scenarios, render their videos, run the report, list.
 
     twin run circle --out out/circle --video
     twin run left-turn --no-kalman --seed 3 --camera-hz 15 --save-frames
@@ -6,8 +6,9 @@
     twin report --out out/report
     twin list
 
-Errors a user can cause (an unknown scenario, a bad params file, no working OpenGL)
-end with one line on stderr and exit code 2, never a traceback.
+``add_commands(subparsers)`` adds them to the ``twin`` parser (``cli``). This module imports
+no MuJoCo at its top (``twin --help`` and ``twin list`` read it): the handlers import what
+they use. Bad options raise ``ValueError`` naming the option, before any simulation.
 """
 from __future__ import annotations
 
@@ -15,9 +16,6 @@ import argparse
 import dataclasses
 import sys
 from pathlib import Path
-from typing import Optional, Sequence
-
-EXIT_USAGE = 2
 
 
 def _add_run_options(parser: argparse.ArgumentParser) -> None:
@@ -33,33 +31,28 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="twin", description="MuJoCo digital twin of the 2019 follower car.")
-    commands = parser.add_subparsers(dest="command", required=True)
-    run = commands.add_parser("run", help="run a scenario in closed loop with the controller")
+def add_commands(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``run``, ``render``, ``report`` and ``list`` to the ``twin`` subparsers."""
+    run = subparsers.add_parser("run", help="run a scenario in closed loop with the controller")
     run.add_argument("scenario", help="circle, left-turn, sporadic-obscuration or straight (see `twin list`)")
     run.add_argument("--no-kalman", action="store_true", help="steer from the raw measurement (filter off)")
-    run.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
+    run.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's; at most an hour)")
     run.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
     run.add_argument("--save-frames", action="store_true", help="also write frames.npz (camera, mask, frame) for python -m controller.replay")
     run.add_argument("--video", action="store_true", help="also write run.mp4 (implies --save-frames)")
     _add_run_options(run)
     run.set_defaults(handler=_run)
-    render = commands.add_parser("render", help="write run.mp4 of a finished run (needs its frames.npz)")
+    render = subparsers.add_parser("render", help="write run.mp4 of a finished run (needs its frames.npz)")
     render.add_argument("run_dir", type=Path, help="a `twin run` output folder")
     render.add_argument("--out", type=Path, help="video path (default RUN_DIR/run.mp4)")
     render.add_argument("--overhead-factor", type=int, default=1, help="overhead frames per camera frame (default 1)")
     render.add_argument("--quiet", action="store_true", help="no progress bar")
     render.set_defaults(handler=_render)
-    report = commands.add_parser("report", help="the report's five Fig. 5 tests: videos, figure, table")
+    report = subparsers.add_parser("report", help="the report's five Fig. 5 tests: videos, figure, table")
     report.add_argument("--out", type=Path, default=Path("out/report"), help="output folder (default out/report)")
     _add_run_options(report)
     report.set_defaults(handler=_report)
-    commands.add_parser("list", help="list the scenarios").set_defaults(handler=lambda args: _list())
-    from calibration.cli import add_commands  # drive, calibrate, camera-fit, motion-fit
-
-    add_commands(commands)
-    return parser
+    subparsers.add_parser("list", help="list the scenarios").set_defaults(handler=_list, needs_mujoco=False)
 
 
 def _one_line(summary: dict) -> str:
@@ -70,20 +63,22 @@ def _one_line(summary: dict) -> str:
             f"{summary['duration_s']:.0f} s simulated in {summary['wall_s']:.1f} s ({summary['realtime_factor']:.0f}x)")
 
 
-def _load_mujoco() -> None:
-    """Import MuJoCo, turning a broken OpenGL backend (it fails at import) into ``NoGLBackend``."""
-    from twin.gl import NoGLBackend
-
-    try:
-        import mujoco  # noqa: F401  (the import is the check)
-    except Exception as err:  # MuJoCo raises AttributeError/ImportError/RuntimeError for a bad MUJOCO_GL
-        raise NoGLBackend(f"MuJoCo cannot load its OpenGL backend ({type(err).__name__}: {err}); "
-                          "unset MUJOCO_GL or set it to egl, or install the backend's libraries "
-                          "(Debian: libegl1 libgl1 libegl-mesa0 for EGL, libosmesa6 for OSMesa)") from err
-
-
 def _progress(args: argparse.Namespace) -> bool:
     return not args.quiet and sys.stderr.isatty()
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    """Refuse a bad ``--seed``, ``--overhead-factor``, ``--duration`` or ``--out`` before anything runs."""
+    from twin.render import check_overhead_factor
+    from twin.run import check_duration_s
+
+    if args.seed < 0:
+        raise ValueError(f"--seed: must be a whole number >= 0, got {args.seed}")
+    check_overhead_factor(args.overhead_factor, "--overhead-factor")
+    if getattr(args, "duration", None) is not None:
+        check_duration_s(args.duration, "--duration")
+    if args.out.exists() and not args.out.is_dir():
+        raise ValueError(f"--out {args.out}: is a file, expected a folder")
 
 
 def _params_and_camera(args: argparse.Namespace):
@@ -100,94 +95,48 @@ def _params_and_camera(args: argparse.Namespace):
     return params, physics, CameraConfig(**{k: v for k, v in given.items() if v is not None})
 
 
-def _run_and_write(config, out_dir: Path, *, video: bool, overhead_factor: int, progress: bool):
-    """Run, then write range_angle.png and, with ``video``, run.mp4 beside the telemetry."""
-    from twin.plots import range_angle_figure, save_figure
-    from twin.render import RunFrames, render_video
-    from twin.run import run
-
-    result = run(config, out_dir, progress=progress)
-    title = f"{config.scenario.name}, filter {'on' if config.params.tracker.enabled else 'off'}"
-    save_figure(range_angle_figure(result.columns, config.params.steering.desired_range_m, title),
-                out_dir / "range_angle.png")
-    if video:
-        frames = RunFrames(result.columns, result.frames, result.masks, config.camera.rate_hz,
-                           config.params.perception.color)
-        render_video(frames, out_dir / "run.mp4", overhead_factor=overhead_factor, progress=progress)
-    return result
-
-
 def _run(args: argparse.Namespace) -> None:
-    _load_mujoco()
-    from twin.run import RunConfig
+    from twin.run import RunConfig, run_and_write
     from twin.scenarios import get_scenario
 
+    _check_options(args)
     scenario = get_scenario(args.scenario)
     params, physics, camera = _params_and_camera(args)
     if args.no_kalman:
         params = dataclasses.replace(params, tracker=dataclasses.replace(params.tracker, enabled=False))
     config = RunConfig(scenario, params, camera, seed=args.seed, duration_s=args.duration,
-                       save_frames=args.save_frames or args.video, physics=physics)
-    result = _run_and_write(config, args.out, video=args.video, overhead_factor=args.overhead_factor,
-                            progress=_progress(args))
+                       save_frames=args.save_frames or args.video, physics=physics,
+                       preset_name=args.preset, params_path=args.params)
+    result = run_and_write(config, args.out, video=args.video, overhead_factor=args.overhead_factor,
+                           progress=_progress(args))
     print(_one_line(result.summary))
-    written = ["telemetry.csv", "summary.json", "range_angle.png"]
+    written = ["telemetry.csv", "summary.json", "params.toml", "range_angle.png"]
     written += ["frames.npz"] if config.save_frames else []
     written += ["run.mp4"] if args.video else []
     print(f"wrote {', '.join(str(args.out / name) for name in written)}")
 
 
 def _render(args: argparse.Namespace) -> None:
-    _load_mujoco()
-    from twin.render import render_run_dir
+    from twin.render import check_overhead_factor, render_run_dir
 
+    check_overhead_factor(args.overhead_factor, "--overhead-factor")
     path = render_run_dir(args.run_dir, args.out, overhead_factor=args.overhead_factor, progress=_progress(args))
     print(f"wrote {path}")
 
 
 def _report(args: argparse.Namespace) -> None:
-    _load_mujoco()
     from twin.report import write_report
 
+    _check_options(args)
     params, physics, camera = _params_and_camera(args)
-
-    def run_one(config, out_dir: Path):
-        result = _run_and_write(config, out_dir, video=True, overhead_factor=args.overhead_factor,
-                                progress=_progress(args))
-        print(_one_line(result.summary))
-        return result
-
-    path = write_report(args.out, params, camera, args.seed, run_one, physics=physics,
-                        preset_name=None if args.params else args.preset)
+    path = write_report(args.out, params, camera, args.seed, physics=physics, preset_name=args.preset,
+                        params_path=args.params, overhead_factor=args.overhead_factor,
+                        progress=_progress(args), on_run=lambda result: print(_one_line(result.summary)))
     print(f"wrote {path} and {args.out / 'fig5.png'}")
 
 
-def _list() -> None:
+def _list(args: argparse.Namespace) -> None:
     from twin.scenarios import SCENARIOS
 
     for scenario in SCENARIOS.values():
         print(f"{scenario.name:22s} {scenario.duration_s:4.0f} s  {scenario.description}")
-
-
-def main(argv: Optional[Sequence[str]] = None) -> int:
-    """Entry point of ``twin``; returns the exit code."""
-    args = _parser().parse_args(argv)
-    from dm_control.rl.control import PhysicsError
-
-    from twin.gl import NoGLBackend
-
-    try:
-        code = args.handler(args)
-    except (ValueError, NoGLBackend, OSError) as err:
-        print(f"twin: {err}", file=sys.stderr)
-        return EXIT_USAGE
-    except PhysicsError as err:  # MuJoCo's warning that the state blew up, as dm_control raises it
-        source = f" of {args.params}" if getattr(args, "params", None) else ""
-        print(f"twin: the simulation diverged ({str(err).splitlines()[0]}); check the [twin] values{source}",
-              file=sys.stderr)
-        return EXIT_USAGE
-    return code or 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

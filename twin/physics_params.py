@@ -15,11 +15,11 @@ import functools
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Optional
 
 from dm_control import mjcf
 
-from controller.params import replace_from_table
+from controller.params import Params, dumps_params, replace_from_table
 from controller.tomlfile import load_toml
 from models import MODELS_DIR
 from twin.drive import Supply
@@ -209,3 +209,9 @@ def dumps_physics(physics: FollowerPhysics) -> str:
         return ("true" if v else "false") if isinstance(v, bool) else repr(v)
     lines = [f"[{TABLE}]"] + [f"{f.name} = {value(getattr(physics, f.name))}" for f in fields(physics)]
     return "\n".join(lines) + "\n"
+
+
+def params_text(params: Params, physics: Optional[FollowerPhysics], header: Optional[str] = None) -> str:
+    """A complete params file: every controller table, then ``[twin]`` (left out when ``physics`` is None)."""
+    comment = "".join(f"# {line}\n" for line in header.splitlines()) + "\n" if header else ""
+    return comment + dumps_params(params) + ("" if physics is None else "\n" + dumps_physics(physics))

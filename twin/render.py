@@ -16,6 +16,7 @@ from typing import Mapping, Optional
 import mujoco
 import numpy as np
 
+from controller.runfolder import RunFolder, check_complete
 from controller.telemetry import read_telemetry
 from twin.camera import make_renderer
 from twin.sim import Pose2D, TwinPhysics
@@ -43,8 +44,9 @@ class RunFrames:
 
 
 def load_run_frames(run_dir: str | Path) -> RunFrames:
-    """Read ``telemetry.csv``, ``frames.npz`` and ``summary.json`` of a ``twin run`` folder."""
+    """Read ``telemetry.csv``, ``frames.npz`` and ``summary.json`` of a finished ``twin run`` folder."""
     run_dir = Path(run_dir)
+    check_complete(run_dir)
     for name in ("telemetry.csv", "frames.npz", "summary.json"):
         if not (run_dir / name).is_file():
             hint = " (run with --save-frames or --video)" if name == "frames.npz" else ""
@@ -114,10 +116,16 @@ def frame_rates_hz(t_s: np.ndarray) -> np.ndarray:
     return rates
 
 
+def check_overhead_factor(overhead_factor: object, name: str = "overhead_factor") -> int:
+    """``overhead_factor`` if it is a whole number >= 1, else ``ValueError`` naming ``name``."""
+    if isinstance(overhead_factor, bool) or not isinstance(overhead_factor, int) or overhead_factor < 1:
+        raise ValueError(f"{name}: must be a whole number >= 1, got {overhead_factor!r}")
+    return overhead_factor
+
+
 def render_video(run: RunFrames, path: str | Path, *, overhead_factor: int = 1, progress: bool = False) -> Path:
     """Write the run's MP4: ``overhead_factor`` overhead frames per camera frame, at that multiple of its rate."""
-    if overhead_factor < 1:
-        raise ValueError(f"overhead_factor: must be a whole number >= 1, got {overhead_factor!r}")
+    check_overhead_factor(overhead_factor)
     cols = run.columns
     n = len(cols["t_s"])
     physics = TwinPhysics.from_world(WorldOptions(ball=run.ball))
@@ -149,7 +157,19 @@ def render_video(run: RunFrames, path: str | Path, *, overhead_factor: int = 1, 
 
 def render_run_dir(run_dir: str | Path, out_path: Optional[str | Path] = None, *,
                    overhead_factor: int = 1, progress: bool = False) -> Path:
-    """``twin render DIR``: DIR/run.mp4 (or ``out_path``) from the run's files."""
+    """``twin render DIR``: DIR/run.mp4 (or ``out_path``) from the run's files.
+
+    The run folder is locked while the video is written (under a temporary name, renamed at the end).
+    """
+    check_overhead_factor(overhead_factor)
     run_dir = Path(run_dir)
-    return render_video(load_run_frames(run_dir), out_path or run_dir / "run.mp4",
-                        overhead_factor=overhead_factor, progress=progress)
+    check_complete(run_dir)
+    path = Path(out_path or run_dir / "run.mp4")
+    if path.is_dir():
+        raise ValueError(f"{path}: is a folder, expected a video file name")
+    if not path.parent.is_dir():
+        raise ValueError(f"{path}: no such folder {path.parent}")
+    with RunFolder(run_dir, mark=False) as folder:
+        render_video(load_run_frames(run_dir), folder.part(path), overhead_factor=overhead_factor, progress=progress)
+        folder.commit()
+    return path

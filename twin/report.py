@@ -16,7 +16,7 @@ from controller.params import Params
 from twin.camera import CameraConfig
 from twin.physics_params import FollowerPhysics
 from twin.plots import fig5_figure, save_figure
-from twin.run import RunConfig, RunResult
+from twin.run import RunConfig, RunResult, run_and_write
 from twin.scenarios import get_scenario
 
 
@@ -50,11 +50,12 @@ TABLE_COLUMNS = (
 
 
 def config_for(test: ReportTest, params: Params, camera: CameraConfig, seed: int,
-               physics: Optional[FollowerPhysics] = None) -> RunConfig:
+               physics: Optional[FollowerPhysics] = None, preset_name: Optional[str] = None,
+               params_path: Optional[Path] = None) -> RunConfig:
     """The run of one test: its scenario, the filter on or off."""
     tracker = dataclasses.replace(params.tracker, enabled=test.kalman)
     return RunConfig(get_scenario(test.scenario), dataclasses.replace(params, tracker=tracker), camera,
-                     seed=seed, save_frames=True, physics=physics)
+                     seed=seed, save_frames=True, physics=physics, preset_name=preset_name, params_path=params_path)
 
 
 def markdown_table(rows: Sequence[tuple[ReportTest, dict]]) -> str:
@@ -71,19 +72,27 @@ def markdown_table(rows: Sequence[tuple[ReportTest, dict]]) -> str:
 
 
 def write_report(out_dir: Path, params: Params, camera: CameraConfig, seed: int,
-                 run_one: Callable[[RunConfig, Path], RunResult], tests: Sequence[ReportTest] = FIG5_TESTS,
-                 preset_name: Optional[str] = None, physics: Optional[FollowerPhysics] = None) -> Path:
-    """Run every test with ``run_one(config, test_dir) -> RunResult``, then write fig5.png and report.md."""
+                 tests: Sequence[ReportTest] = FIG5_TESTS, preset_name: Optional[str] = None,
+                 physics: Optional[FollowerPhysics] = None, params_path: Optional[Path] = None, *,
+                 overhead_factor: int = 1, progress: bool = False,
+                 on_run: Optional[Callable[[RunResult], None]] = None) -> Path:
+    """Run every test into ``out_dir/<name>/`` with ``twin.run.run_and_write`` (figure and video),
+    calling ``on_run(result)`` after each, then write fig5.png and report.md."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    done: list[tuple[ReportTest, RunResult]] = [
-        (test, run_one(config_for(test, params, camera, seed, physics), out_dir / test.name)) for test in tests
-    ]
+    done: list[tuple[ReportTest, RunResult]] = []
+    for test in tests:
+        config = config_for(test, params, camera, seed, physics, preset_name, params_path)
+        done.append((test, run_and_write(config, out_dir / test.name, video=True, overhead_factor=overhead_factor,
+                                         progress=progress)))
+        if on_run is not None:
+            on_run(done[-1][1])
     fig = fig5_figure([(t.title, r.columns) for t, r in done], params.steering.desired_range_m)
     save_figure(fig, out_dir / "fig5.png")
     lines = [
         "# The report's Fig. 5 tests in the twin",
         "",
-        f"Preset `{preset_name or 'custom'}`, seed {seed}, camera {camera.rate_hz:g} Hz, "
+        f"Preset `{preset_name or 'custom'}`" + (f" with `{params_path}`" if params_path else "")
+        + f", seed {seed}, camera {camera.rate_hz:g} Hz, "
         f"r_d = {params.steering.desired_range_m:g} m. Ranges and angles against the twin's truth; "
         "each test's folder holds its telemetry, summary, range_angle.png and run.mp4.",
         "",

@@ -3,32 +3,50 @@
 Per frame: the physics (2 ms steps) runs to the frame's capture time and the leader's
 driver covers the same time; the truck and the sheet, which touch nothing, are put in
 place; the camera renders the frame; ``Follower.step`` turns it into duties, which
-reach the motors ``CameraConfig.latency_s`` later through the actuators' ``delay``.
+reach the motors ``CameraConfig.latency_s`` later through the twin's command queue.
 Each frame gives one telemetry row: the controller's columns plus the ground truth.
+
+``run_and_write`` is the whole ``twin run``: the loop, then the figure and the video, into a
+run folder that ``controller.runfolder`` locks and marks incomplete until every file is in place.
 """
 from __future__ import annotations
 
 import json
 import math
+import tempfile
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Optional
+from typing import IO, Any, Mapping, Optional
 
 import numpy as np
 
 from controller.follower import Command, Follower
 from controller.params import Params, preset
-from controller.telemetry import TelemetryWriter, records_to_columns
+from controller.runfolder import RunFolder
+from controller.telemetry import TelemetryRecord, TelemetryWriter
 from twin.camera import CameraConfig, FrameClock, OnboardCamera
-from twin.physics_params import FollowerPhysics
+from twin.physics_params import FollowerPhysics, params_text
 from twin.scenarios import Scenario
 from twin.sim import LeaderDriver, TruckSpec, TwinPhysics
 from twin.summary import summarize
+from twin.world import WorldOptions
 
 TRUTH_COLUMNS = ("true_range_m", "true_angle_deg", "follower_x_m", "follower_y_m", "follower_yaw_deg",
                  "leader_x_m", "leader_y_m", "leader_yaw_deg", "sheet_raised")
 """Ground truth written after the controller's columns, at each frame's capture time."""
+RUN_OUTPUTS = ("telemetry.csv", "summary.json", "params.toml", "frames.npz", "range_angle.png", "run.mp4")
+"""Every file a run writes into its folder: a rerun clears them all first, and no other file."""
+MAX_DURATION_S = 3600.0
+"""Longest run: an hour of simulated time (about 54,000 frames at 15 Hz)."""
+
+
+def check_duration_s(duration_s: Any, name: str = "duration_s") -> float:
+    """``duration_s`` if it is a finite time in (0, ``MAX_DURATION_S``], else ``ValueError`` naming ``name``."""
+    if isinstance(duration_s, bool) or not isinstance(duration_s, (int, float)) \
+            or not 0 < duration_s <= MAX_DURATION_S:
+        raise ValueError(f"{name}: must be in (0, {MAX_DURATION_S:g}] s, got {duration_s!r}")
+    return float(duration_s)
 
 
 @dataclass(frozen=True)
@@ -44,13 +62,14 @@ class RunConfig:
     save_frames: bool = False
     physics: Optional[FollowerPhysics] = None
     """The follower's physical parameters (a params file's ``[twin]`` table); the model's own when None."""
+    preset_name: Optional[str] = None
+    """The preset ``params`` started from, recorded in summary.json (it does not change the run)."""
+    params_path: Optional[Path] = None
+    """The params file layered on the preset, recorded in summary.json (it does not change the run)."""
 
     @property
     def run_duration_s(self) -> float:
-        duration = self.scenario.duration_s if self.duration_s is None else self.duration_s
-        if not duration > 0:
-            raise ValueError(f"duration_s: must be > 0, got {duration!r}")
-        return duration
+        return check_duration_s(self.scenario.duration_s if self.duration_s is None else self.duration_s)
 
 
 @dataclass
@@ -69,7 +88,7 @@ class ClosedLoop:
     def __init__(self, config: RunConfig) -> None:
         self.config = config
         scenario = config.scenario
-        world = replace(scenario.world, ball=config.params.perception.color)
+        world = replace(scenario.world or WorldOptions(), ball=config.params.perception.color)
         if config.physics is not None:
             world = replace(world, physics=config.physics)
         self.physics = TwinPhysics.from_world(world)
@@ -131,32 +150,63 @@ def _json_ready(summary: dict) -> dict:
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in summary.items()}
 
 
-@dataclass
-class _Recording:
-    """What a run keeps per frame."""
+def _dtype(type_name: str) -> type:
+    return {"bool": np.bool_, "int": np.int64}.get(type_name, np.float64)
 
-    records: list = field(default_factory=list)
-    truths: list = field(default_factory=list)
-    images: list = field(default_factory=list)
-    masks: list = field(default_factory=list)
 
-    def add(self, command: Command, truth: dict, image: np.ndarray, keep_frames: bool) -> None:
-        self.records.append(command.record)
-        self.truths.append(truth)
-        if keep_frames:
-            self.images.append(image)
-            mask = command.detection.mask
-            self.masks.append(np.zeros(image.shape[:2], bool) if mask is None else mask)
+_DTYPES = {f.name: _dtype(f.type) for f in fields(TelemetryRecord)}
+_DTYPES.update({name: np.float64 for name in TRUTH_COLUMNS}, sheet_raised=np.bool_)
+
+
+class _Columns:
+    """The run's telemetry columns, grown in place: 8 bytes a value, not a Python object per frame."""
+
+    def __init__(self, capacity: int = 1024) -> None:
+        self.n = 0
+        self._arrays = {name: np.empty(capacity, dtype) for name, dtype in _DTYPES.items()}
+
+    def add(self, record: TelemetryRecord, truth: Mapping[str, Any]) -> None:
+        if self.n == len(self._arrays["t_s"]):
+            self._arrays = {k: np.resize(a, 2 * len(a)) for k, a in self._arrays.items()}
+        for name, array in self._arrays.items():
+            array[self.n] = truth[name] if name in truth else getattr(record, name)
+        self.n += 1
 
     def columns(self) -> dict[str, np.ndarray]:
-        columns = records_to_columns(self.records)
-        columns.update({c: np.array([t[c] for t in self.truths]) for c in TRUTH_COLUMNS})
-        return columns
+        """The same columns (names, order, dtypes, values) as ``read_telemetry`` gives of the CSV."""
+        return {name: array[:self.n].copy() for name, array in self._arrays.items()}
 
 
-def _loop(config: RunConfig, loop: ClosedLoop, writer: Optional[TelemetryWriter], progress: bool) -> _Recording:
+class _Frames:
+    """The onboard frames and masks, streamed to an unnamed temporary file (the memory stays flat)."""
+
+    def __init__(self, folder: Optional[Path]) -> None:
+        self._file: IO[bytes] = tempfile.TemporaryFile(dir=folder)
+        self.n = 0
+        self.shape: Optional[tuple[int, int]] = None
+
+    def add(self, image: np.ndarray, mask: Optional[np.ndarray]) -> None:
+        self.shape = image.shape[:2]
+        self._file.write(np.ascontiguousarray(image, np.uint8).tobytes())
+        self._file.write((np.zeros(self.shape, bool) if mask is None else np.asarray(mask, bool)).tobytes())
+        self.n += 1
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(N, H, W, 3) uint8 frames and (N, H, W) bool masks, mapped from the file (read-only)."""
+        self._file.flush()
+        h, w = self.shape
+        row = np.dtype([("camera", np.uint8, (h, w, 3)), ("mask", np.bool_, (h, w))])
+        rows = np.memmap(self._file, dtype=row, mode="r", shape=(self.n,))
+        return rows["camera"], rows["mask"]
+
+    def close(self) -> None:
+        self._file.close()
+
+
+def _loop(config: RunConfig, loop: ClosedLoop, writer: Optional[TelemetryWriter], frames: Optional[_Frames],
+          progress: bool) -> _Columns:
     duration_s = config.run_duration_s
-    recording = _Recording()
+    columns = _Columns()
     bar = None
     if progress:
         from tqdm import tqdm
@@ -166,7 +216,9 @@ def _loop(config: RunConfig, loop: ClosedLoop, writer: Optional[TelemetryWriter]
         while t_capture_s <= duration_s:
             command, truth, image = loop.frame(t_capture_s)
             t_capture_s = loop.clock.next_s()
-            recording.add(command, truth, image, config.save_frames)
+            columns.add(command.record, truth)
+            if frames is not None:
+                frames.add(image, command.detection.mask)
             if writer is not None:
                 writer.write(command.record, truth)
             if bar is not None:
@@ -174,49 +226,112 @@ def _loop(config: RunConfig, loop: ClosedLoop, writer: Optional[TelemetryWriter]
     finally:
         if bar is not None:
             bar.close()
-    if not recording.records:
+    if not columns.n:
         raise ValueError(f"duration_s: {duration_s!r} s is shorter than the first frame interval")
-    return recording
+    return columns
 
 
-def run(config: RunConfig, out_dir: Optional[Path] = None, *, progress: bool = False) -> RunResult:
-    """Run the closed loop; with ``out_dir`` write telemetry.csv, summary.json (and frames.npz).
-
-    ``wall_s`` and ``realtime_factor`` time the loop itself, after the world is built.
-    """
+def _summary(config: RunConfig, columns: dict[str, np.ndarray], wall_s: float) -> dict:
     duration_s = config.run_duration_s
-    loop = ClosedLoop(config)
-    writer = None
-    if out_dir is not None:
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        writer = TelemetryWriter(out_dir / "telemetry.csv", TRUTH_COLUMNS, flush_every_row=False)
-    start = time.perf_counter()
-    try:
-        recording = _loop(config, loop, writer, progress)
-    finally:
-        wall_s = time.perf_counter() - start
-        loop.close()
-        if writer is not None:
-            writer.close()
-    columns = recording.columns()
-    summary = {
+    return {
         "scenario": config.scenario.name,
         "kalman": config.params.tracker.enabled,
         "seed": config.seed,
         "duration_s": duration_s,
-        "frames": len(recording.records),
+        "frames": len(columns["t_s"]),
         "camera_hz": config.camera.rate_hz,
+        "latency_s": config.camera.latency_s,
+        "jitter_s": config.camera.jitter_s,
+        "preset": config.preset_name,
+        "params_file": None if config.params_path is None else str(Path(config.params_path).resolve()),
+        "twin_physics": "params file" if config.physics is not None else "model",
         "ball": config.params.perception.color,
         "desired_range_m": config.params.steering.desired_range_m,
         **summarize(columns, config.params.steering.desired_range_m),
         "wall_s": wall_s,
         "realtime_factor": duration_s / wall_s,
     }
-    frames = np.stack(recording.images) if recording.images else None
-    masks = np.stack(recording.masks) if recording.masks else None
-    if out_dir is not None:
-        (out_dir / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2) + "\n")
-        if frames is not None:  # the layout of shared/data/real_runs/*/frames.npz
-            np.savez_compressed(out_dir / "frames.npz", camera=frames, mask=masks, frame=columns["frame"])
-    return RunResult(summary, columns, frames, masks)
+
+
+def run_params_text(config: RunConfig) -> str:
+    """The run's effective params file: every controller table, and ``[twin]`` when the run set one."""
+    source = f"preset {config.preset_name or 'unknown'}" + (f" + {config.params_path}" if config.params_path else "")
+    header = f"Written by `twin run {config.scenario.name}`: the params it ran with ({source})."
+    return params_text(config.params, config.physics, header)
+
+
+def _simulate(config: RunConfig, folder: Optional[RunFolder], progress: bool) -> RunResult:
+    """The closed loop; with ``folder``, telemetry, summary, params and frames under their temporary names."""
+    config.run_duration_s  # noqa: B018  (refuses a bad duration before the world is built)
+    loop = ClosedLoop(config)
+    writer = frames = None
+    out_dir = None if folder is None else folder.path
+    try:
+        if out_dir is not None:
+            writer = TelemetryWriter(folder.part(out_dir / "telemetry.csv"), TRUTH_COLUMNS, flush_every_row=False)
+        if config.save_frames:
+            frames = _Frames(out_dir)
+        start = time.perf_counter()
+        try:
+            recorded = _loop(config, loop, writer, frames, progress)
+        finally:
+            wall_s = time.perf_counter() - start
+            loop.close()
+            if writer is not None:
+                writer.close()
+        columns = recorded.columns()
+        summary = _summary(config, columns, wall_s)
+        camera, masks = frames.arrays() if frames is not None else (None, None)
+        if out_dir is not None:
+            folder.part(out_dir / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2) + "\n")
+            folder.part(out_dir / "params.toml").write_text(run_params_text(config), encoding="utf-8")
+            if camera is not None:  # the layout of data/real_runs/*/frames.npz
+                np.savez_compressed(folder.part(out_dir / "frames.npz"), camera=camera, mask=masks,
+                                    frame=columns["frame"])
+    finally:
+        if frames is not None:
+            frames.close()  # the mapped arrays stay readable; the file goes when they do
+    return RunResult(summary, columns, camera, masks)
+
+
+def run(config: RunConfig, out_dir: Optional[Path] = None, *, progress: bool = False) -> RunResult:
+    """Run the closed loop; with ``out_dir`` write telemetry.csv, summary.json, params.toml (and frames.npz).
+
+    ``wall_s`` and ``realtime_factor`` time the loop itself, after the world is built.
+    """
+    if out_dir is None:
+        return _simulate(config, None, progress)
+    return run_and_write(config, out_dir, plot=False, progress=progress)
+
+
+def run_and_write(config: RunConfig, out_dir: Path, *, plot: bool = True, video: bool = False,
+                  overhead_factor: int = 1, progress: bool = False) -> RunResult:
+    """``twin run``: the loop, then range_angle.png (``plot``) and run.mp4 (``video``), into ``out_dir``.
+
+    The folder is locked for the whole run (a second writer gets ``ValueError``), the previous
+    run's outputs (``RUN_OUTPUTS``) are cleared, and every file appears at the end, together.
+    """
+    if video:
+        from twin.render import check_overhead_factor
+
+        check_overhead_factor(overhead_factor)
+    if video and not config.save_frames:
+        config = replace(config, save_frames=True)
+    with RunFolder(out_dir, clears=RUN_OUTPUTS) as folder:
+        result = _simulate(config, folder, progress)
+        out_dir = folder.path
+        if plot:
+            from twin.plots import range_angle_figure, save_figure
+
+            title = f"{config.scenario.name}, filter {'on' if config.params.tracker.enabled else 'off'}"
+            save_figure(range_angle_figure(result.columns, config.params.steering.desired_range_m, title),
+                        folder.part(out_dir / "range_angle.png"))
+        if video:
+            from twin.render import RunFrames, render_video
+
+            frames = RunFrames(result.columns, result.frames, result.masks, config.camera.rate_hz,
+                               config.params.perception.color)
+            render_video(frames, folder.part(out_dir / "run.mp4"), overhead_factor=overhead_factor,
+                         progress=progress)
+        folder.commit()
+    return result

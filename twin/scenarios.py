@@ -9,10 +9,13 @@ the follower's 0.52 m/s top speed (Section III) so that it can keep up.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Optional
 
-from twin.sim import LeaderCommand, Pose2D
-from twin.world import WorldOptions
+from twin.pose import LeaderCommand, Pose2D
+
+if TYPE_CHECKING:
+    from twin.world import WorldOptions
 
 START_RANGE_M = 0.75
 """Camera-to-ball range at the start (the filter assumes 1 m, Section V step 6)."""
@@ -45,7 +48,9 @@ class Scenario:
     segments: tuple[Segment, ...]
     sheet_raised_s: tuple[tuple[float, float], ...] = ()
     """(from, to) times when the black sheet hides the ball."""
-    world: WorldOptions = field(default_factory=WorldOptions)
+    world: Optional[WorldOptions] = None
+    """The scene besides the cars and the room; the default ``WorldOptions()`` when None (built only
+    when the scenario runs, so listing the scenarios compiles nothing)."""
 
     @property
     def follower_start(self) -> Pose2D:

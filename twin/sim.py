@@ -13,13 +13,14 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Callable, NamedTuple
+from typing import Callable
 
 import mujoco
 import numpy as np
 from dm_control import mjcf
 
 from twin.drive import DriveState, Supply, terminal_volts
+from twin.pose import ORIGIN, LeaderCommand, Pose2D
 from twin.world import WorldOptions, build_world
 
 LEFT_MOTORS = ("follower/motor_fl", "follower/motor_rl")
@@ -31,14 +32,6 @@ SHEET_BODY = "sheet"
 SHEET_GAP_M = 0.12
 """The raised sheet hangs this far in front of the ball, towards the follower's camera."""
 _PARKED = np.array([0.0, 0.0, -1.0])
-
-
-class Pose2D(NamedTuple):
-    """A pose on the floor: position and heading (counter-clockwise from +x)."""
-
-    x_m: float
-    y_m: float
-    yaw_deg: float
 
 
 def _yaw_deg(quat: np.ndarray) -> float:
@@ -304,16 +297,6 @@ class TruckSpec:
         return cls(**{name: physics.numeric(f"truck/{name}") for name in names})
 
 
-@dataclass(frozen=True)
-class LeaderCommand:
-    """What the person at the truck's remote is doing: a mean speed and a turn."""
-
-    speed_mps: float = 0.0
-    """Mean speed reached by pulsing the binary throttle (negative: reverse)."""
-    turn_radius_m: float = math.inf
-    """Radius of the path, positive to the left, ``inf`` straight; reached by pulsing the binary steering."""
-
-
 def _on_time_s(t_s: float, hz: float, fraction: float) -> float:
     """Time a pulse train (on for the first ``fraction`` of each ``1/hz`` period) has been on by ``t_s``."""
     periods = t_s * hz
@@ -395,8 +378,6 @@ class Motion:
         return math.inf if abs(yaw_rate) < 1e-9 else self.speed_mps / yaw_rate
 
 
-ORIGIN = Pose2D(0.0, 0.0, 0.0)
-"""Where ``measure_motion`` starts by default: 1.9 m of floor ahead before the sofa."""
 
 
 def measure_motion(physics: TwinPhysics, duty_left: float, duty_right: float,
