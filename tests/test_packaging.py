@@ -15,5 +15,5 @@ def test_wheel_holds_every_model_and_data_file(tmp_path):
     expected.add("calibration/measurements_2019.toml")
     assert any(name.endswith(".xml") for name in expected)
     assert expected <= names, sorted(expected - names)
-    for package in ("controller", "twin", "calibration", "models"):
+    for package in ("controller", "twin", "calibration", "cli", "models"):
         assert f"{package}/__init__.py" in names

@@ -237,8 +237,9 @@ def _start_long_run(out_dir, *extra):
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while not (out_dir / "telemetry.part.csv").is_file():
-        assert process.poll() is None, process.communicate()
-        assert time.monotonic() < deadline, "the run did not start"
+        if process.poll() is not None or time.monotonic() > deadline:
+            process.kill()
+            pytest.fail(f"the run did not start writing: {process.communicate()}")
         time.sleep(0.05)
     time.sleep(0.3)
     return process

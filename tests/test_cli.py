@@ -1,0 +1,63 @@
+"""cli/: the `twin` command on top of the packages: `--help` and `list` load no physics, a broken
+OpenGL backend is one line, every package's commands are there."""
+import os
+import subprocess
+import sys
+
+import pytest
+
+from tests.conftest import REPO
+
+HEAVY = ("mujoco", "dm_control", "cv2", "matplotlib", "scipy", "calibration.calibrate", "twin.sim", "twin.world")
+"""What `twin --help` and `twin list` must not import: MuJoCo, dm_control and the slow libraries."""
+
+CHECK = """
+import sys
+from cli import main
+try:
+    main(["--help"])
+except SystemExit as stop:
+    assert stop.code == 0, stop.code
+for command in sys.argv[1:]:
+    try:
+        main([command, "--help"])
+    except SystemExit as stop:
+        assert stop.code == 0, stop.code
+assert main(["list"]) == 0
+heavy = %r
+print("LOADED", sorted(m for m in sys.modules if any(m == h or m.startswith(h + ".") for h in heavy)))
+"""
+
+
+def _python(code: str, *args: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", code, *args], cwd=REPO, capture_output=True, text=True,
+                          timeout=120, env=env or dict(os.environ))
+
+
+def test_help_and_list_import_no_mujoco_nor_calibration_fits():
+    out = _python(CHECK % (HEAVY,), "run", "drive", "calibrate")
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines()[-1] == "LOADED []", out.stdout
+    assert "motion-fit" in out.stdout and "circle" in out.stdout  # the commands and the scenarios are there
+
+
+@pytest.mark.parametrize("backend", ["bogus", "glfw-typo"])
+def test_a_bad_mujoco_gl_does_not_break_help_and_is_one_line_for_a_run(tmp_path, backend):
+    env = dict(os.environ, MUJOCO_GL=backend)
+    out = _python(CHECK % (HEAVY,), env=env)
+    assert out.returncode == 0 and "Traceback" not in out.stderr, out.stderr
+    for argv in (["run", "straight", "--duration", "1", "--out", str(tmp_path)],
+                 ["drive", "--duty-left", "1", "--duty-right", "1"]):
+        run = subprocess.run([sys.executable, "-m", "cli", *argv], cwd=REPO, capture_output=True, text=True,
+                             timeout=120, env=env)
+        assert run.returncode == 2, run.stderr
+        assert run.stderr.startswith("twin: MuJoCo cannot load its OpenGL backend") and len(run.stderr.splitlines()) == 1
+    assert not any(tmp_path.iterdir())
+
+
+def test_every_command_module_adds_its_commands():
+    from cli import COMMAND_MODULES, parser
+
+    commands = parser()._subparsers._group_actions[0].choices
+    assert {"run", "render", "report", "list", "drive", "calibrate", "camera-fit", "motion-fit"} <= set(commands)
+    assert COMMAND_MODULES[0] == "twin.cli"
