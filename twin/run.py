@@ -173,7 +173,8 @@ class _Columns:
         self.n += 1
 
     def columns(self) -> dict[str, np.ndarray]:
-        """The same columns (names, order, dtypes, values) as ``read_telemetry`` gives of the CSV."""
+        """The columns ``read_telemetry`` gives of the CSV (the same names, order and values; the
+        controller's dtypes too), except ``sheet_raised``, which stays bool."""
         return {name: array[:self.n].copy() for name, array in self._arrays.items()}
 
 
