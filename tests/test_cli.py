@@ -61,3 +61,19 @@ def test_every_command_module_adds_its_commands():
     commands = parser()._subparsers._group_actions[0].choices
     assert {"run", "render", "report", "list", "drive", "calibrate", "camera-fit", "motion-fit"} <= set(commands)
     assert COMMAND_MODULES[0] == "twin.cli"
+
+
+def test_no_package_imports_the_command_layer_or_upward():
+    """The floors: twin never imports calibration, no package imports cli (even inside a function)."""
+    import ast
+
+    upward = {"controller": {"twin", "calibration", "cli", "mujoco", "dm_control"},
+              "twin": {"calibration", "cli"}, "calibration": {"cli"}}
+    found = []
+    for package, banned in upward.items():
+        for path in (REPO / package).rglob("*.py"):
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                         else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+                found += [f"{path.relative_to(REPO)}: {n}" for n in names if n.split(".")[0] in banned]
+    assert found == []
