@@ -67,7 +67,7 @@ def test_a_params_file_with_a_car_table_is_used(real_runs, tmp_path):
 @pytest.mark.parametrize("argv, message", [
     (["--source", "{runs}/leftTurnKalman"], "only played with --dry-run"),
     (["--dry-run", "--source", "{runs}/leftTurnKalman", "--save-frames"], "--save-frames needs --log"),
-    (["--dry-run", "--source", "{runs}/nowhere"], "no telemetry.csv"),
+    (["--dry-run", "--source", "{runs}/nowhere"], "nowhere: no such run folder"),
     (["--dry-run", "--params", "{tmp}/bad.toml", "--source", "{runs}/leftTurnKalman"], "car.watchdog_s"),
     (["--dry-run", "--preset", "fast", "--source", "{runs}/leftTurnKalman"], "unknown preset"),
     (["--source", "usb:0"], "python3-lgpio"),  # a real run on a PC: says what to install

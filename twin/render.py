@@ -163,7 +163,7 @@ def render_run_dir(run_dir: str | Path, out_path: Optional[str | Path] = None, *
     """
     check_overhead_factor(overhead_factor)
     run_dir = Path(run_dir)
-    check_complete(run_dir)
+    check_complete(run_dir)  # before the lock, which would make a missing folder
     path = Path(out_path or run_dir / "run.mp4")
     if path.is_dir():
         raise ValueError(f"{path}: is a folder, expected a video file name")
