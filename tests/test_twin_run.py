@@ -230,13 +230,13 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-def _start_long_run(out_dir, *extra):
-    """A `twin run` that would take minutes, once it is writing its telemetry."""
-    process = subprocess.Popen([sys.executable, "-c", LONG_RUN, "run", "circle", "--duration", "3000", "--quiet",
-                                "--out", str(out_dir), *extra], cwd=REPO, env=dict(os.environ),
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def _start_long_run(out_dir, *extra, duration_s=3000, writing="telemetry.part.csv"):
+    """A `twin run` (in a session of its own, as at a terminal) once it is writing ``writing``."""
+    process = subprocess.Popen([sys.executable, "-c", LONG_RUN, "run", "circle", "--duration", str(duration_s),
+                                "--quiet", "--out", str(out_dir), *extra], cwd=REPO, env=dict(os.environ),
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     deadline = time.monotonic() + 120
-    while not (out_dir / "telemetry.part.csv").is_file():
+    while not (out_dir / writing).is_file():
         if process.poll() is not None or time.monotonic() > deadline:
             process.kill()
             pytest.fail(f"the run did not start writing: {process.communicate()}")
@@ -275,3 +275,12 @@ def test_ctrl_c_is_one_line_exit_130_and_leaves_no_partial_file(tmp_path):
     assert process.returncode == 130
     assert err == "twin: interrupted (Ctrl-C)\n"
     assert sorted(p.name for p in out.iterdir()) == [".run.lock"]  # no telemetry, no run.mp4, no mark
+
+
+def test_ctrl_c_at_a_terminal_during_the_video_stops_ffmpeg_too_and_is_one_line(tmp_path):
+    out = tmp_path / "stopped"
+    process = _start_long_run(out, "--video", duration_s=20, writing="run.part.mp4")
+    os.killpg(process.pid, signal.SIGINT)  # the terminal signals the whole group: python and its ffmpeg
+    _, err = process.communicate(timeout=60)
+    assert (process.returncode, err) == (130, "twin: interrupted (Ctrl-C)\n")
+    assert sorted(p.name for p in out.iterdir()) == [".run.lock"]

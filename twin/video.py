@@ -127,5 +127,11 @@ class RunVideo:
     def __enter__(self) -> "RunVideo":
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        if exc_type is None:
+            self.close()
+            return
+        try:
+            self.close()
+        except (RuntimeError, OSError):  # ffmpeg, stopped by the same Ctrl-C, must not hide the first error
+            self._writer = None
