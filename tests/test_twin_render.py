@@ -72,6 +72,8 @@ def test_report_runs_the_five_fig5_tests(tmp_path):
         summary = json.loads((out / test.name / "summary.json").read_text())
         assert summary["kalman"] is test.kalman
     assert (out / "fig5.png").stat().st_size > 50_000
+    assert sorted(p.name for p in out.iterdir() if p.is_file()) == [".run.lock", "fig5.png", "report.md"]
+    assert all((out / test.name / "params.toml").is_file() for test in FIG5_TESTS)  # each test can be rerun
     # Without the filter the left turn is lost for good (with it, see test_twin_run: seed-dependent).
     without = json.loads((out / "left-turn-no-kalman" / "summary.json").read_text())
     assert without["lost_at_end"]

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 from controller.params import Params
+from controller.runfolder import RunFolder
 from twin.camera import CameraConfig
 from twin.physics_params import FollowerPhysics
 from twin.plots import fig5_figure, save_figure
@@ -35,6 +36,9 @@ FIG5_TESTS = (
     ReportTest("sporadic-obscuration-kalman", "sporadic obscuration, Kalman on", "sporadic-obscuration", True),
     ReportTest("sporadic-obscuration-no-kalman", "sporadic obscuration, Kalman off", "sporadic-obscuration", False),
 )
+
+REPORT_OUTPUTS = ("fig5.png", "report.md")
+"""The report's own files in its folder (each test's are in its subfolder)."""
 
 TABLE_COLUMNS = (
     ("mean_range_m", "mean range (m)", ".3f"),
@@ -78,29 +82,29 @@ def write_report(out_dir: Path, params: Params, camera: CameraConfig, seed: int,
                  on_run: Optional[Callable[[RunResult], None]] = None) -> Path:
     """Run every test into ``out_dir/<name>/`` with ``twin.run.run_and_write`` (figure and video),
     calling ``on_run(result)`` after each, then write fig5.png and report.md."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    done: list[tuple[ReportTest, RunResult]] = []
-    for test in tests:
-        config = config_for(test, params, camera, seed, physics, preset_name, params_path)
-        done.append((test, run_and_write(config, out_dir / test.name, video=True, overhead_factor=overhead_factor,
-                                         progress=progress)))
-        if on_run is not None:
-            on_run(done[-1][1])
-    fig = fig5_figure([(t.title, r.columns) for t, r in done], params.steering.desired_range_m)
-    save_figure(fig, out_dir / "fig5.png")
-    lines = [
-        "# The report's Fig. 5 tests in the twin",
-        "",
-        f"Preset `{preset_name or 'custom'}`" + (f" with `{params_path}`" if params_path else "")
-        + f", seed {seed}, camera {camera.rate_hz:g} Hz, "
-        f"r_d = {params.steering.desired_range_m:g} m. Ranges and angles against the twin's truth; "
-        "each test's folder holds its telemetry, summary, range_angle.png and run.mp4.",
-        "",
-        markdown_table([(t, r.summary) for t, r in done]),
-        "",
-        "![Fig. 5](fig5.png)",
-        "",
-    ]
-    path = out_dir / "report.md"
-    path.write_text("\n".join(lines))
-    return path
+    with RunFolder(out_dir, clears=REPORT_OUTPUTS) as folder:
+        done: list[tuple[ReportTest, RunResult]] = []
+        for test in tests:
+            config = config_for(test, params, camera, seed, physics, preset_name, params_path)
+            done.append((test, run_and_write(config, folder.path / test.name, video=True,
+                                             overhead_factor=overhead_factor, progress=progress)))
+            if on_run is not None:
+                on_run(done[-1][1])
+        fig = fig5_figure([(t.title, r.columns) for t, r in done], params.steering.desired_range_m)
+        save_figure(fig, folder.part(folder.path / "fig5.png"))
+        lines = [
+            "# The report's Fig. 5 tests in the twin",
+            "",
+            f"Preset `{preset_name or 'custom'}`" + (f" with `{params_path}`" if params_path else "")
+            + f", seed {seed}, camera {camera.rate_hz:g} Hz, "
+            f"r_d = {params.steering.desired_range_m:g} m. Ranges and angles against the twin's truth; "
+            "each test's folder holds its telemetry, summary, params, range_angle.png and run.mp4.",
+            "",
+            markdown_table([(t, r.summary) for t, r in done]),
+            "",
+            "![Fig. 5](fig5.png)",
+            "",
+        ]
+        folder.part(folder.path / "report.md").write_text("\n".join(lines))
+        folder.commit()
+    return folder.path / "report.md"
