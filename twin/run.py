@@ -13,8 +13,10 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import tempfile
 import time
+import zipfile
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import IO, Any, Mapping, Optional
@@ -37,6 +39,8 @@ TRUTH_COLUMNS = ("true_range_m", "true_angle_deg", "follower_x_m", "follower_y_m
 """Ground truth written after the controller's columns, at each frame's capture time."""
 RUN_OUTPUTS = ("telemetry.csv", "summary.json", "params.toml", "frames.npz", "range_angle.png", "run.mp4")
 """Every file a run writes into its folder: a rerun clears them all first, and no other file."""
+COPY_BLOCK_BYTES = 1 << 20
+"""Frames are copied into frames.npz this many bytes at a time."""
 MAX_DURATION_S = 3600.0
 """Longest run: an hour of simulated time (about 54,000 frames at 15 Hz)."""
 
@@ -179,29 +183,47 @@ class _Columns:
 
 
 class _Frames:
-    """The onboard frames and masks, streamed to an unnamed temporary file (the memory stays flat)."""
+    """The onboard frames and masks, streamed to unnamed temporary files: the memory stays flat."""
 
     def __init__(self, folder: Optional[Path]) -> None:
-        self._file: IO[bytes] = tempfile.TemporaryFile(dir=folder)
+        self._files: dict[str, IO[bytes]] = {key: tempfile.TemporaryFile(dir=folder) for key in ("camera", "mask")}
         self.n = 0
         self.shape: Optional[tuple[int, int]] = None
 
     def add(self, image: np.ndarray, mask: Optional[np.ndarray]) -> None:
         self.shape = image.shape[:2]
-        self._file.write(np.ascontiguousarray(image, np.uint8).tobytes())
-        self._file.write((np.zeros(self.shape, bool) if mask is None else np.asarray(mask, bool)).tobytes())
+        self._files["camera"].write(np.ascontiguousarray(image, np.uint8).tobytes())
+        self._files["mask"].write((np.zeros(self.shape, bool) if mask is None else np.asarray(mask, bool)).tobytes())
         self.n += 1
 
+    def _layout(self) -> dict[str, tuple[np.dtype, tuple[int, ...]]]:
+        return {"camera": (np.dtype(np.uint8), (self.n, *self.shape, 3)), "mask": (np.dtype(np.bool_), (self.n, *self.shape))}
+
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """(N, H, W, 3) uint8 frames and (N, H, W) bool masks, mapped from the file (read-only)."""
-        self._file.flush()
-        h, w = self.shape
-        row = np.dtype([("camera", np.uint8, (h, w, 3)), ("mask", np.bool_, (h, w))])
-        rows = np.memmap(self._file, dtype=row, mode="r", shape=(self.n,))
-        return rows["camera"], rows["mask"]
+        """(N, H, W, 3) uint8 frames and (N, H, W) bool masks, mapped from the files (read-only)."""
+        mapped = {}
+        for key, (dtype, shape) in self._layout().items():
+            self._files[key].flush()
+            mapped[key] = np.memmap(self._files[key], dtype=dtype, mode="r", shape=shape)
+        return mapped["camera"], mapped["mask"]
+
+    def save_npz(self, path: Path, frame: np.ndarray) -> None:
+        """``frames.npz`` as ``np.savez_compressed`` writes it (``camera``, ``mask``, ``frame``), copied from
+        the files in blocks rather than through memory."""
+        with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED, allowZip64=True) as npz:
+            for key, (dtype, shape) in self._layout().items():
+                with npz.open(f"{key}.npy", "w", force_zip64=True) as member:
+                    np.lib.format.write_array_header_2_0(
+                        member, {"descr": np.lib.format.dtype_to_descr(dtype), "fortran_order": False, "shape": shape})
+                    self._files[key].flush()
+                    self._files[key].seek(0)
+                    shutil.copyfileobj(self._files[key], member, COPY_BLOCK_BYTES)
+            with npz.open("frame.npy", "w") as member:
+                np.lib.format.write_array(member, np.asarray(frame))
 
     def close(self) -> None:
-        self._file.close()
+        for file in self._files.values():
+            file.close()
 
 
 def _loop(config: RunConfig, loop: ClosedLoop, writer: Optional[TelemetryWriter], frames: Optional[_Frames],
@@ -286,9 +308,8 @@ def _simulate(config: RunConfig, folder: Optional[RunFolder], progress: bool) ->
         if out_dir is not None:
             folder.part(out_dir / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2) + "\n")
             folder.part(out_dir / "params.toml").write_text(run_params_text(config), encoding="utf-8")
-            if camera is not None:  # the layout of data/real_runs/*/frames.npz
-                np.savez_compressed(folder.part(out_dir / "frames.npz"), camera=camera, mask=masks,
-                                    frame=columns["frame"])
+            if frames is not None:  # the layout of data/real_runs/*/frames.npz
+                frames.save_npz(folder.part(out_dir / "frames.npz"), columns["frame"])
     finally:
         if frames is not None:
             frames.close()  # the mapped arrays stay readable; the file goes when they do
