@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Optional
 from twin.pose import ORIGIN, Pose2D
 
 if TYPE_CHECKING:
-    from twin.sim import Motion
+    from twin.open_loop import Motion
 
 DRIVE_STARTS = (Pose2D(-2.4, -1.0, 0.0), ORIGIN)
 """Where ``twin drive`` starts: west, with 5.2 m of free floor ahead between the shelf and the
@@ -69,7 +69,8 @@ def _print_written(out: Optional[Path], what: str) -> None:
 
 def _drive(args: argparse.Namespace) -> int:
     from twin.physics_params import load_physics, model_physics
-    from twin.sim import TwinPhysics, measure_motion
+    from twin.open_loop import measure_motion
+    from twin.physics import TwinPhysics
     from twin.world import WorldOptions
 
     for name in ("duty_left", "duty_right"):
@@ -227,3 +228,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
                            "motion model is added back when its filter applied it (and that --out extends)")
     mot.add_argument("--out", type=Path, help="write a params file with the fitted motion constants")
     mot.set_defaults(handler=_motion_fit)
+
+    from calibration.replay_cli import add_replay_duties
+
+    add_replay_duties(subparsers)

@@ -1,4 +1,4 @@
-"""Detection + duties -> state: the Kalman filter of Eq. 16-20 with the control vector of Eq. 5-8.
+"""Detection + duties -> state: the Kalman filter of Eq. 16-20 with the control vector of Eq. 5-8 (``controller.motion``).
 
 Built on filterpy's ``KalmanFilter``: its ``F``, ``B``, ``H``, ``Q``, ``R``, ``P`` and ``x``
 are the report's A, (identity for U), H, Q, R, P and x.
@@ -10,10 +10,27 @@ import math
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
+from controller.motion import control_vector
 from controller.params import MotionParams, TrackerParams
 
 H_MATRIX = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
 """Eq. 19: the state's range and angle are measured."""
+
+
+def wrap_deg(angle_deg: float) -> float:
+    """``angle_deg`` wrapped to (-180, 180]: the same direction, one turn at most.
+
+    >>> wrap_deg(190.0), wrap_deg(-180.0), wrap_deg(37803.0)
+    (-170.0, 180.0, 3.0)
+    """
+    if not math.isfinite(angle_deg):
+        return angle_deg
+    wrapped = math.fmod(angle_deg, 360.0)
+    if wrapped > 180.0:
+        wrapped -= 360.0
+    elif wrapped <= -180.0:
+        wrapped += 360.0
+    return wrapped
 
 
 def transition(dt_s: float) -> np.ndarray:
@@ -21,21 +38,6 @@ def transition(dt_s: float) -> np.ndarray:
     a = np.eye(4)
     a[0, 2] = a[1, 3] = dt_s
     return a
-
-
-def control_vector(dt_s: float, duty_left: float, duty_right: float, m: MotionParams) -> np.ndarray:
-    """Eq. 5, 6 and 8: U = (u_r, u_theta, 0, 0), zero below the dead band.
-
-    u_r = -dt s_R (d_R + d_L) exp(-s_d |d_R - d_L|) / 2 (the car closes on the ball);
-    u_theta = dt s_theta (d_R - d_L) (turning left moves the ball right, to larger angles).
-    """
-    if max(duty_left, duty_right) < m.dead_band_duty:
-        return np.zeros(4)
-    u_r = -0.5 * dt_s * m.speed_full_mps * (duty_right + duty_left) * math.exp(
-        -abs(duty_right - duty_left) * m.speed_decay
-    )
-    u_theta = dt_s * m.yaw_rate_full_dps * (duty_right - duty_left)
-    return np.array([u_r, u_theta, 0.0, 0.0])
 
 
 class Tracker:
@@ -68,17 +70,23 @@ class Tracker:
         else:
             u = np.zeros(4)
         self.kf.predict(u=u, F=transition(dt_s))
-        self._symmetrise()
+        self._tidy()
 
     def update(self, range_m: float, angle_deg: float, range_sigma_m: float) -> None:
-        """Eq. 17 with R of Eq. 20 = diag(sigma_r, angle noise), the measurement z = (r, theta)."""
-        r = np.diag([range_sigma_m, self.params.angle_noise_deg])
-        self.kf.update(np.array([range_m, angle_deg]), R=r)
-        self._symmetrise()
+        """Eq. 17 with R of Eq. 20 = diag(sigma_r, angle noise), the measurement z = (r, theta).
 
-    def _symmetrise(self) -> None:
+        The angle innovation is taken the short way round (within +-180 deg of the estimate).
+        """
+        r = np.diag([range_sigma_m, self.params.angle_noise_deg])
+        near_angle_deg = self.angle_deg + wrap_deg(angle_deg - self.angle_deg)
+        self.kf.update(np.array([range_m, near_angle_deg]), R=r)
+        self._tidy()
+
+    def _tidy(self) -> None:
+        """P made exactly symmetric; the angle estimate wrapped to (-180, 180]."""
         p = self.kf.P
         self.kf.P = 0.5 * (p + p.T)
+        self.kf.x[1] = wrap_deg(float(self.kf.x[1]))
 
     @property
     def state(self) -> np.ndarray:

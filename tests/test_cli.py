@@ -8,7 +8,7 @@ import pytest
 
 from tests.conftest import REPO
 
-HEAVY = ("mujoco", "dm_control", "cv2", "matplotlib", "scipy", "calibration.calibrate", "twin.sim", "twin.world")
+HEAVY = ("mujoco", "dm_control", "cv2", "matplotlib", "scipy", "calibration.calibrate", "twin.physics", "twin.world")
 """What `twin --help` and `twin list` must not import: MuJoCo, dm_control and the slow libraries."""
 
 CHECK = """

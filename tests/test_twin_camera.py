@@ -1,9 +1,9 @@
 """twin/camera.py: frame timing, the 50 degree view of Eq. 13, exposure, and frames like the recorded ones."""
 import math
+import os
 import subprocess
 import sys
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import numpy as np
 import pytest
 
@@ -11,7 +11,8 @@ from controller.params import preset
 from controller.perception import detect
 from tests.conftest import REPO
 from twin.camera import CameraConfig, FrameClock, OnboardCamera
-from twin.sim import Pose2D, TwinPhysics
+from twin.physics import Pose2D, TwinPhysics
+from twin.world import WorldOptions
 
 PAPER = preset("paper")
 
@@ -54,6 +55,20 @@ def test_frames_are_80x60_rgb_and_reproducible(physics):
         cam.close()
     assert frames[0].shape == (60, 80, 3) and frames[0].dtype == np.uint8
     assert frames[0].tobytes() == frames[1].tobytes()
+
+
+def test_a_closed_camera_hands_its_renderer_to_the_next_one_and_frames_stay_the_same(physics):
+    first = OnboardCamera(physics.model.ptr, CameraConfig(), np.random.default_rng(7))
+    renderer = first._renderer
+    frame = _look(physics, first, Pose2D(0, 0, 180), 0.8)
+    first.close()
+    other = TwinPhysics.from_world(WorldOptions(ball="green"))  # another model: a renderer of its own
+    stranger = OnboardCamera(other.model.ptr, CameraConfig(), np.random.default_rng(7))
+    second = OnboardCamera(physics.model.ptr, CameraConfig(), np.random.default_rng(7))
+    assert second._renderer is renderer and stranger._renderer is not renderer
+    assert _look(physics, second, Pose2D(0, 0, 180), 0.8).tobytes() == frame.tobytes()
+    second.close()
+    stranger.close()
 
 
 def test_frame_clock_has_the_rate_and_jitter():
@@ -148,9 +163,32 @@ def test_exposure_follows_with_a_lag(physics, camera, window_alpha):
 
 def test_no_gl_backend_names_the_packages():
     code = ("import os; os.environ['MUJOCO_GL'] = 'disable'\n"
-            "import twin\nfrom twin.camera import make_renderer\nfrom twin.sim import TwinPhysics\n"
+            "import twin\nfrom twin.camera import make_renderer\nfrom twin.physics import TwinPhysics\n"
             "from twin.gl import NoGLBackend\n"
             "try:\n    make_renderer(TwinPhysics.from_world().model.ptr, 60, 80)\n"
             "except NoGLBackend as err:\n    print(err)\n")
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert "apt-get install libegl1" in out.stdout and "libosmesa6" in out.stdout, out.stderr
+
+
+def test_import_twin_does_nothing_and_mujoco_gl_set_means_no_probe():
+    code = ("import os, sys, subprocess\n"
+            "import twin\n"
+            "print('mujoco' in sys.modules, os.environ.get('MUJOCO_GL'))\n"
+            "from twin import gl\n"
+            "def no_child(*args, **kwargs): raise AssertionError('a probe child')\n"
+            "subprocess.run = no_child\n"
+            "os.environ['MUJOCO_GL'] = 'osmesa'\n"
+            "print(gl.choose_backend())\n")
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
+    assert out.stdout.split() == ["False", "None", "osmesa"], out.stderr
+
+
+def test_the_twin_command_chooses_the_gl_backend_before_mujoco_loads(tmp_path):
+    """With MUJOCO_GL unset MuJoCo alone would bind GLFW, which cannot render headless."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    out = subprocess.run([sys.executable, "-m", "twin.cli", "run", "straight", "--quiet", "--duration", "0.5",
+                          "--out", str(tmp_path)], cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "telemetry.csv").is_file()

@@ -7,7 +7,6 @@ import subprocess
 import sys
 import time
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import numpy as np
 import pytest
 

@@ -1,7 +1,7 @@
 """Plain values of the floor: a pose and the leader's command, importable without MuJoCo.
 
 ``twin.scenarios`` builds its data from these, so ``twin list`` and ``twin --help`` load no
-physics; ``twin.sim`` uses the same classes.
+physics; ``twin.physics``, ``twin.leader`` and ``twin.open_loop`` use the same classes.
 """
 from __future__ import annotations
 

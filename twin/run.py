@@ -13,10 +13,8 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 import tempfile
 import time
-import zipfile
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import IO, Any, Mapping, Optional
@@ -26,11 +24,13 @@ import numpy as np
 from controller.follower import Command, Follower
 from controller.params import Params, preset
 from controller.runfolder import RunFolder
+from controller.runlog import NPZ_NAME, write_frames
 from controller.telemetry import TelemetryRecord, TelemetryWriter
 from twin.camera import CameraConfig, FrameClock, OnboardCamera
 from twin.physics_params import FollowerPhysics, params_text
 from twin.scenarios import Scenario
-from twin.sim import LeaderDriver, TruckSpec, TwinPhysics
+from twin.leader import LeaderDriver, TruckSpec
+from twin.physics import TwinPhysics
 from twin.summary import summarize
 from twin.world import WorldOptions
 
@@ -39,8 +39,6 @@ TRUTH_COLUMNS = ("true_range_m", "true_angle_deg", "follower_x_m", "follower_y_m
 """Ground truth written after the controller's columns, at each frame's capture time."""
 RUN_OUTPUTS = ("telemetry.csv", "summary.json", "params.toml", "frames.npz", "range_angle.png", "run.mp4")
 """Every file a run writes into its folder: a rerun clears them all first, and no other file."""
-COPY_BLOCK_BYTES = 1 << 20
-"""Frames are copied into frames.npz this many bytes at a time."""
 MAX_DURATION_S = 3600.0
 """Longest run: an hour of simulated time (about 54,000 frames at 15 Hz)."""
 
@@ -207,20 +205,6 @@ class _Frames:
             mapped[key] = np.memmap(self._files[key], dtype=dtype, mode="r", shape=shape)
         return mapped["camera"], mapped["mask"]
 
-    def save_npz(self, path: Path, frame: np.ndarray) -> None:
-        """``frames.npz`` as ``np.savez_compressed`` writes it (``camera``, ``mask``, ``frame``), copied from
-        the files in blocks rather than through memory."""
-        with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED, allowZip64=True) as npz:
-            for key, (dtype, shape) in self._layout().items():
-                with npz.open(f"{key}.npy", "w", force_zip64=True) as member:
-                    np.lib.format.write_array_header_2_0(
-                        member, {"descr": np.lib.format.dtype_to_descr(dtype), "fortran_order": False, "shape": shape})
-                    self._files[key].flush()
-                    self._files[key].seek(0)
-                    shutil.copyfileobj(self._files[key], member, COPY_BLOCK_BYTES)
-            with npz.open("frame.npy", "w") as member:
-                np.lib.format.write_array(member, np.asarray(frame))
-
     def close(self) -> None:
         for file in self._files.values():
             file.close()
@@ -308,8 +292,8 @@ def _simulate(config: RunConfig, folder: Optional[RunFolder], progress: bool) ->
         if out_dir is not None:
             folder.part(out_dir / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2) + "\n")
             folder.part(out_dir / "params.toml").write_text(run_params_text(config), encoding="utf-8")
-            if frames is not None:  # the layout of data/real_runs/*/frames.npz
-                frames.save_npz(folder.part(out_dir / "frames.npz"), columns["frame"])
+            if camera is not None:
+                write_frames(folder.part(out_dir / NPZ_NAME), camera, columns["frame"], masks, compressed=True)
     finally:
         if frames is not None:
             frames.close()  # the mapped arrays stay readable; the file goes when they do

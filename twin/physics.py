@@ -1,26 +1,24 @@
-"""Physics of the twin: duties to motor volts, the truck's driver, named accessors.
+"""The twin's physics: the composed world with named accessors, duties to motor volts.
 
 ``TwinPhysics`` is a dm_control ``Physics`` with accessors in the dm_control-suite style
 (``physics.follower_pose()``, ``physics.true_range_angle()``). The follower moves only
-through its four ``dcmotor`` actuators: each step, ``twin.drive`` turns the two duties, the
-battery, the L293D and the motors' back-EMF into their terminal volts (Section III), and
-nothing sets its velocity. The truck is kinematic: ``LeaderDriver`` turns binary
-throttle and steering pulses into its pose, as the toy's thumb-driven controls did
-(Section III, VII), and the truck's mocap frame is put there.
+through its four ``dcmotor`` actuators: every ``SUPPLY_BLOCK_STEPS`` steps, ``twin.supply``
+turns the two duties, the battery, the L293D and the motors' back-EMF into their terminal
+volts (Section III), and nothing sets its velocity. The truck is a mocap body: its driver
+(``twin.leader``) says where it is, ``place_leader`` puts it there.
 """
 from __future__ import annotations
 
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Callable
 
 import mujoco
 import numpy as np
 from dm_control import mjcf
 
-from twin.drive import DriveState, Supply, terminal_volts
-from twin.pose import ORIGIN, LeaderCommand, Pose2D
+from twin.pose import Pose2D
+from twin.supply import DriveState, Supply, terminal_volts
 from twin.world import WorldOptions, build_world
 
 LEFT_MOTORS = ("follower/motor_fl", "follower/motor_rl")
@@ -53,8 +51,20 @@ class TwinPhysics(mjcf.Physics):
 
     @classmethod
     def from_world(cls, options: WorldOptions = WorldOptions()) -> "TwinPhysics":
-        """Compile the room with both cars."""
-        return cls.from_mjcf_model(build_world(options))
+        """The room with both cars, at rest: fresh data on the model compiled for ``options``.
+
+        The last ``WORLD_CACHE_SIZE`` worlds compiled in this process are kept, so the runs of a
+        sweep compile each world once; their ``MjModel`` is shared (treat ``physics.model`` as
+        read-only, or compile your own with ``from_mjcf_model(build_world(options))``).
+        """
+        key = (cls, options)
+        template = _WORLDS.pop(key, None)
+        if template is None:
+            template = cls.from_mjcf_model(build_world(options))
+            while len(_WORLDS) >= WORLD_CACHE_SIZE:
+                _WORLDS.pop(next(iter(_WORLDS)))
+        _WORLDS[key] = template  # the most recently used last
+        return template.copy(share_model=True)
 
     # ------------------------------------------------------------ names -> indices, once
     def _id(self, kind: mujoco.mjtObj, name: str) -> int:
@@ -63,24 +73,16 @@ class TwinPhysics(mjcf.Physics):
             raise KeyError(f"the model has no {kind.name[6:].lower()} named {name!r}")
         return index
 
-    @property
-    def _index(self) -> "_Index":
-        index = self.__dict__.get("_cached_index")
-        if index is None:
-            index = self.__dict__["_cached_index"] = _Index.of(self)
-        return index
+    def _reload_from_data(self, data) -> None:
+        """dm_control's constructor and ``copy``: also the index of the named elements and a stopped drive."""
+        super()._reload_from_data(data)
+        self._index = _Index.of(self)
+        self._drive = _Drive()
 
     def numeric(self, name: str) -> float:
         """A ``<custom><numeric>`` value of the model, e.g. ``follower/bridge_drop_v``."""
         index = self._id(mujoco.mjtObj.mjOBJ_NUMERIC, name)
         return float(self.model.ptr.numeric_data[self.model.ptr.numeric_adr[index]])
-
-    @property
-    def _drive(self) -> "_Drive":
-        drive = self.__dict__.get("_cached_drive")
-        if drive is None:
-            drive = self.__dict__["_cached_drive"] = _Drive()
-        return drive
 
     # ------------------------------------------------------------ time
     def reset(self, keyframe_id: int | None = None) -> None:
@@ -89,22 +91,41 @@ class TwinPhysics(mjcf.Physics):
         self._drive.restart()
 
     def advance(self, nstep: int) -> None:
-        """Step the physics ``nstep`` times (``timestep`` each, 2 ms), the drive's volts set before each step."""
-        m, d, index, drive = self.model.ptr, self.data.ptr, self._index, self._drive
-        qvel, ctrl, pending = d.qvel, d.ctrl, drive.pending
+        """Step the physics ``nstep`` times (``timestep`` each, 2 ms).
+
+        MuJoCo steps natively in blocks of up to ``supply_block_steps`` steps; before each block
+        ``twin.supply`` solves the supply for the wheels' speeds then and holds the motors' volts
+        for the block. A block ends where a pending command takes effect, so the latency stays
+        exact to the step.
+        """
+        m, d, drive = self.model.ptr, self.data.ptr, self._drive
+        pending, end = drive.pending, drive.step + max(nstep, 0)
         with self.check_invalid_state():
-            for _ in range(max(nstep, 0)):
+            while drive.step < end:
                 while pending and pending[0][0] <= drive.step:
                     drive.duties = pending.popleft()[1]
-                back_emf = [k * qvel[dof] for k, dof in zip(index.motor_k, index.wheel_dofs)]
-                volts = terminal_volts(index.supply, index.motor_r, drive.duties, back_emf, drive.state)
-                for ctrl_adr, v in zip(index.motor_ctrl, volts):
-                    ctrl[ctrl_adr] = v
-                mujoco.mj_step(m, d)
-                drive.step += 1
+                stop = min(end, drive.step + drive.block_steps, pending[0][0] if pending else end)
+                self._apply_supply()
+                mujoco.mj_step(m, d, stop - drive.step)
+                drive.step = stop
+
+    def _apply_supply(self) -> None:
+        """Set the motors' terminal volts from the duties in force and the wheels' speeds now."""
+        index, drive, d = self._index, self._drive, self.data.ptr
+        qvel, ctrl = d.qvel, d.ctrl
+        back_emf = [k * qvel[dof] for k, dof in zip(index.motor_k, index.wheel_dofs)]
+        volts = terminal_volts(index.supply, index.motor_r, drive.duties, back_emf, drive.state)
+        for ctrl_adr, v in zip(index.motor_ctrl, volts):
+            ctrl[ctrl_adr] = v
+
+    def set_supply_block_steps(self, steps: int) -> None:
+        """Solve the supply every ``steps`` steps (1: before every step, the stepping before blocks)."""
+        if steps < 1:
+            raise ValueError(f"steps: must be >= 1, got {steps!r}")
+        self._drive.block_steps = int(steps)
 
     def drive_state(self) -> DriveState:
-        """Bus voltage and battery current after the last step."""
+        """Bus voltage and battery current at the last solve of the supply (``advance``)."""
         return self._drive.state
 
     def sync_kinematics(self) -> None:
@@ -127,12 +148,8 @@ class TwinPhysics(mjcf.Physics):
         d.qvel[v:v + 6] = 0.0
         self.sync_kinematics()
 
-    def follower_speed_mps(self) -> float:
-        """Forward speed of the chassis (velocimeter x)."""
-        return float(self.data.ptr.sensordata[self._index.velocimeter])
-
     def follower_yaw_rate_dps(self) -> float:
-        """Yaw rate of the chassis, counter-clockwise positive (gyro z)."""
+        """Yaw rate of the chassis, counter-clockwise positive (its gyro's z)."""
         return math.degrees(self.data.ptr.sensordata[self._index.gyro + 2])
 
     def follower_bumped(self) -> bool:
@@ -208,8 +225,13 @@ class TwinPhysics(mjcf.Physics):
         d.mocap_quat[mocap] = _yaw_quat(math.atan2(towards[1], towards[0]))
 
 
+WORLD_CACHE_SIZE = 8
+"""Compiled worlds ``TwinPhysics.from_world`` keeps in one process."""
+_WORLDS: dict[tuple[type, WorldOptions], TwinPhysics] = {}
 MAX_LATENCY_S = 1.0
 """Longest command latency ``set_command_latency`` accepts."""
+SUPPLY_BLOCK_STEPS = 5
+"""Default steps between solves of the supply (``TwinPhysics.advance``)."""
 
 
 @dataclass
@@ -218,6 +240,8 @@ class _Drive:
 
     step: int = 0
     latency_steps: int = 0
+    block_steps: int = SUPPLY_BLOCK_STEPS
+    """Steps MuJoCo takes natively between two solves of the supply."""
     duties: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
     """One duty per motor, in ``MOTORS`` order."""
     pending: deque = field(default_factory=deque)
@@ -245,10 +269,10 @@ class _Index:
     camera: int
     ball: int
     bumper: int
+    gyro: int
+    """First sensordata entry of the chassis gyro."""
     truck_mocap: int
     sheet_mocap: int
-    velocimeter: int
-    gyro: int
 
     @classmethod
     def of(cls, physics: TwinPhysics) -> "_Index":
@@ -270,138 +294,7 @@ class _Index:
             camera=find(obj.mjOBJ_CAMERA, CAMERA),
             ball=find(obj.mjOBJ_SITE, BALL_SITE),
             bumper=find(obj.mjOBJ_GEOM, "follower/bumper"),
+            gyro=int(m.sensor_adr[find(obj.mjOBJ_SENSOR, "follower/chassis_gyro")]),
             truck_mocap=int(m.body_mocapid[m.body_rootid[find(obj.mjOBJ_BODY, "truck/truck")]]),
             sheet_mocap=int(m.body_mocapid[find(obj.mjOBJ_BODY, SHEET_BODY)]),
-            velocimeter=int(m.sensor_adr[find(obj.mjOBJ_SENSOR, "follower/chassis_velocity")]),
-            gyro=int(m.sensor_adr[find(obj.mjOBJ_SENSOR, "follower/chassis_gyro")]),
         )
-
-
-# ---------------------------------------------------------------- the truck's driver
-
-@dataclass(frozen=True)
-class TruckSpec:
-    """The toy truck's drive, from ``models/leader/truck.xml``'s custom numerics."""
-
-    top_speed_mps: float
-    drive_timeconst_s: float
-    steer_deg: float
-    wheelbase_m: float
-    throttle_pulse_hz: float
-    steer_pulse_hz: float
-    servo_timeconst_s: float
-
-    @classmethod
-    def from_physics(cls, physics: TwinPhysics) -> "TruckSpec":
-        names = cls.__dataclass_fields__
-        return cls(**{name: physics.numeric(f"truck/{name}") for name in names})
-
-
-def _on_time_s(t_s: float, hz: float, fraction: float) -> float:
-    """Time a pulse train (on for the first ``fraction`` of each ``1/hz`` period) has been on by ``t_s``."""
-    periods = t_s * hz
-    return (math.floor(periods) * fraction + min(periods % 1.0, fraction)) / hz
-
-
-def _pulse_share(t_s: float, dt_s: float, hz: float, fraction: float) -> float:
-    """Share of [t_s, t_s + dt_s] during which the pulse train is on."""
-    return (_on_time_s(t_s + dt_s, hz, fraction) - _on_time_s(t_s, hz, fraction)) / dt_s
-
-
-class LeaderDriver:
-    """Binary throttle (forward, off, back) and binary steering (left, straight, right).
-
-    The speed follows the throttle with a first-order lag (``drive_timeconst_s``), the
-    steering angle follows the servo command with ``servo_timeconst_s``, and the truck
-    moves as a kinematic bicycle. A mean speed or turn is reached by pulsing, as the
-    2019 driver had to (Section VII).
-    """
-
-    SUBSTEP_S = 0.01
-    """Integration step; the pulses are averaged exactly over each step."""
-
-    def __init__(self, spec: TruckSpec, pose: Pose2D) -> None:
-        self.spec = spec
-        self.x_m, self.y_m, self.yaw_rad = pose.x_m, pose.y_m, math.radians(pose.yaw_deg)
-        self.speed_mps = 0.0
-        self.steer_rad = 0.0
-
-    @property
-    def pose(self) -> Pose2D:
-        return Pose2D(self.x_m, self.y_m, math.degrees(self.yaw_rad))
-
-    def _controls(self, command: LeaderCommand, t_s: float, dt_s: float) -> tuple[float, float]:
-        """Mean throttle (-1..1) and steering angle over [t_s, t_s + dt_s] of the pulsed controls."""
-        spec = self.spec
-        fraction = min(abs(command.speed_mps) / spec.top_speed_mps, 1.0)
-        throttle = math.copysign(_pulse_share(t_s, dt_s, spec.throttle_pulse_hz, fraction), command.speed_mps)
-        max_steer = math.radians(spec.steer_deg)
-        curvature = 0.0 if math.isinf(command.turn_radius_m) else 1.0 / command.turn_radius_m
-        steer_fraction = min(abs(curvature) * spec.wheelbase_m / math.tan(max_steer), 1.0)
-        share = _pulse_share(t_s, dt_s, spec.steer_pulse_hz, steer_fraction)
-        return throttle, math.copysign(share, curvature) * max_steer
-
-    def step(self, program: Callable[[float], LeaderCommand], t_s: float, dt_s: float) -> None:
-        """Advance from ``t_s`` by ``dt_s``, following ``program(t) -> LeaderCommand``."""
-        spec = self.spec
-        n = max(1, round(dt_s / self.SUBSTEP_S))
-        h = dt_s / n
-        for i in range(n):
-            t = t_s + i * h
-            throttle, steer = self._controls(program(t), t, h)
-            self.speed_mps += (throttle * spec.top_speed_mps - self.speed_mps) * min(h / spec.drive_timeconst_s, 1.0)
-            self.steer_rad += (steer - self.steer_rad) * min(h / spec.servo_timeconst_s, 1.0)
-            yaw_rate = self.speed_mps * math.tan(self.steer_rad) / spec.wheelbase_m
-            self.x_m += self.speed_mps * math.cos(self.yaw_rad) * h
-            self.y_m += self.speed_mps * math.sin(self.yaw_rad) * h
-            self.yaw_rad += yaw_rate * h
-
-
-# ---------------------------------------------------------------- open-loop measurement
-
-@dataclass(frozen=True)
-class Motion:
-    """Steady open-loop motion of the follower under fixed duties (Section III's measurements)."""
-
-    speed_mps: float
-    """Speed of the chassis' centre over the measuring window."""
-    yaw_rate_dps: float
-    """Mean yaw rate, counter-clockwise positive."""
-    bumped: bool = False
-    """The bumper was found touching a wall or the furniture (checked at the start and end of each
-    twentieth of the window): the numbers are not free motion."""
-
-    @property
-    def turn_radius_m(self) -> float:
-        """Radius of the centre's path, positive turning left (counter-clockwise), ``inf`` straight."""
-        yaw_rate = math.radians(self.yaw_rate_dps)
-        return math.inf if abs(yaw_rate) < 1e-9 else self.speed_mps / yaw_rate
-
-
-
-
-def measure_motion(physics: TwinPhysics, duty_left: float, duty_right: float,
-                   *, settle_s: float = 1.5, measure_s: float = 2.0, start: Pose2D = ORIGIN) -> Motion:
-    """Start from rest at ``start``, hold the duties, and measure after ``settle_s`` for ``measure_s``."""
-    physics.reset()
-    physics.place_leader(Pose2D(-2.5, -2.0, 0.0))
-    physics.place_follower(start)
-    physics.set_command_latency(0.0)
-    physics.set_duties(duty_left, duty_right)
-    dt = physics.model.opt.timestep
-    physics.advance(round(settle_s / dt))
-    bumped = physics.follower_bumped()
-    first, yaws, path_m = physics.follower_pose(), [], 0.0
-    previous = first
-    chunks = 20
-    chunk_steps = max(1, round(measure_s / dt / chunks))
-    measured_s = chunks * chunk_steps * dt  # what was simulated, not what was asked for
-    for _ in range(chunks):
-        physics.advance(chunk_steps)
-        pose = physics.follower_pose()
-        path_m += math.hypot(pose.x_m - previous.x_m, pose.y_m - previous.y_m)
-        yaws.append(pose.yaw_deg)
-        bumped = bumped or physics.follower_bumped()
-        previous = pose
-    turned_deg = float(np.rad2deg(np.unwrap(np.deg2rad([first.yaw_deg] + yaws)))[-1] - first.yaw_deg)
-    return Motion(path_m / measured_s, turned_deg / measured_s, bumped)

@@ -1,15 +1,15 @@
-"""twin/sim.py: the follower's open-loop motion against Section III, the drive chain, the truck's driver."""
+"""twin/physics.py and twin/open_loop.py: the follower's open-loop motion against Section III, the drive chain."""
 import dataclasses
 import math
 
-import twin  # noqa: F401  (picks the OpenGL backend before MuJoCo loads)
 import numpy as np
 import pytest
 
 from controller.params import preset
 from controller.steering import steer
 from twin.physics_params import model_physics
-from twin.sim import LeaderCommand, LeaderDriver, Pose2D, TruckSpec, TwinPhysics, measure_motion
+from twin.open_loop import measure_motion
+from twin.physics import SUPPLY_BLOCK_STEPS, Pose2D, TwinPhysics
 from twin.world import WorldOptions
 
 
@@ -129,6 +129,42 @@ def test_command_latency_delays_the_motors(physics):
             physics.set_command_latency(bad)
 
 
+def test_a_command_reaches_the_motors_at_its_step_inside_a_supply_block(physics):
+    """34 ms of latency is 17 steps, not a whole number of supply blocks: the volts change between steps 17 and 18."""
+    physics.reset()
+    physics.place_follower(Pose2D(0.0, 0.0, 0.0))
+    physics.set_command_latency(0.034)
+    physics.set_duties(1.0, 1.0)
+    physics.advance(17)
+    assert list(physics.data.ptr.ctrl) == [0.0] * 4
+    physics.advance(1)
+    assert min(physics.data.ptr.ctrl) > 4.0
+    with pytest.raises(ValueError, match="steps"):
+        physics.set_supply_block_steps(0)
+
+
+@pytest.mark.parametrize("left,right,what", [(1.0, 1.0, "speed_mps"), (0.6, 1.0, "yaw_rate_dps"), (0.0, 1.0, "yaw_rate_dps")])
+def test_supply_blocks_keep_the_open_loop_motion_of_a_solve_every_step(left, right, what):
+    """The supply solved every step (the stepping before blocks) and every SUPPLY_BLOCK_STEPS: within 0.5 %."""
+    physics = TwinPhysics.from_world()
+    blocks = getattr(measure_motion(physics, left, right, settle_s=1.0, measure_s=1.0), what)
+    physics.set_supply_block_steps(1)
+    every_step = getattr(measure_motion(physics, left, right, settle_s=1.0, measure_s=1.0), what)
+    assert SUPPLY_BLOCK_STEPS > 1 and blocks != every_step
+    assert blocks == pytest.approx(every_step, rel=0.005)
+
+
+def test_worlds_compiled_once_share_the_model_not_the_state():
+    a, b = TwinPhysics.from_world(), TwinPhysics.from_world()
+    green = TwinPhysics.from_world(WorldOptions(ball="green"))
+    assert a.model.ptr is b.model.ptr and green.model.ptr is not a.model.ptr
+    a.reset()
+    b.reset()
+    a.set_duties(1.0, 1.0)
+    a.advance(200)
+    assert a.follower_pose().x_m > 0.02 and b.follower_pose() == Pose2D(0.0, 0.0, 0.0)
+
+
 def test_physics_is_deterministic(physics):
     def drive() -> bytes:
         physics.reset()
@@ -160,38 +196,6 @@ def test_sheet_hangs_between_camera_and_ball(physics):
     assert physics.camera_position()[0] < sheet[0] < physics.ball_position()[0]
     physics.hold_sheet(False)
     assert physics.data.ptr.mocap_pos[physics.model.ptr.body("sheet").mocapid[0]][2] < 0
-
-
-@pytest.fixture(scope="module")
-def spec(physics) -> TruckSpec:
-    return TruckSpec.from_physics(physics)
-
-
-def test_pulsed_throttle_reaches_the_mean_speed(spec):
-    driver = LeaderDriver(spec, Pose2D(0.0, 0.0, 0.0))
-    driver.step(lambda t: LeaderCommand(0.3), 0.0, 2.0)
-    x0 = driver.x_m
-    driver.step(lambda t: LeaderCommand(0.3), 2.0, 4.0)
-    assert (driver.x_m - x0) / 4.0 == pytest.approx(0.3, rel=0.08)
-    assert driver.y_m == pytest.approx(0.0) and driver.yaw_rad == pytest.approx(0.0)
-
-
-def test_pulsed_steering_reaches_the_turn_radius(spec):
-    driver = LeaderDriver(spec, Pose2D(0.0, 0.0, 0.0))
-    command = LeaderCommand(0.3, 0.8)
-    driver.step(lambda t: command, 0.0, 2.0)
-    yaw0 = driver.yaw_rad
-    driver.step(lambda t: command, 2.0, 4.0)
-    radius_m = 0.3 * 4.0 / (driver.yaw_rad - yaw0)
-    assert radius_m == pytest.approx(0.8, rel=0.15)
-
-
-def test_reverse_and_stop(spec):
-    driver = LeaderDriver(spec, Pose2D(0.0, 0.0, 0.0))
-    driver.step(lambda t: LeaderCommand(-0.2), 0.0, 3.0)
-    assert driver.x_m < -0.3
-    driver.step(lambda t: LeaderCommand(), 3.0, 2.0)
-    assert abs(driver.speed_mps) < 0.01
 
 
 @pytest.mark.parametrize("range_m,angle_deg", [(0.4, -20.0), (1.0, 0.0), (1.5, 15.0)])
