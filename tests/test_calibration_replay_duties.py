@@ -10,7 +10,7 @@ import calibration
 from calibration.replay_duties import BIN_COLUMNS, FRAME_COLUMNS, START, drive_logged_duties, replay_run
 from controller.telemetry import read_telemetry
 from twin.camera import CameraConfig
-from twin.cli import main
+from cli import main
 from twin.physics_params import load_physics
 
 RUNS_FIT = Path(calibration.__file__).parent / "twin_runs2019.toml"

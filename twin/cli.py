@@ -40,6 +40,8 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
     run.add_argument("--save-frames", action="store_true", help="also write frames.npz (camera, mask, frame) for python -m controller.replay")
     run.add_argument("--video", action="store_true", help="also write run.mp4 (implies --save-frames)")
+    run.add_argument("--set", action="append", default=[], metavar="AXIS=VALUE",
+                     help="set an axis of twin.axes, e.g. fault.drop_probability=0.1 or scene.light_level=0.7")
     _add_run_options(run)
     run.set_defaults(handler=_run)
     render = subparsers.add_parser("render", help="write run.mp4 of a finished run (needs its frames.npz)")
@@ -53,6 +55,9 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     _add_run_options(report)
     report.set_defaults(handler=_report)
     subparsers.add_parser("list", help="list the scenarios").set_defaults(handler=_list, needs_mujoco=False)
+    from twin.sweep_cli import add_command as add_sweep  # twin sweep (imports nothing heavy either)
+
+    add_sweep(subparsers)
 
 
 def _one_line(summary: dict) -> str:
@@ -107,6 +112,10 @@ def _run(args: argparse.Namespace) -> None:
     config = RunConfig(scenario, params, camera, seed=args.seed, duration_s=args.duration,
                        save_frames=args.save_frames or args.video, physics=physics,
                        preset_name=args.preset, params_path=args.params)
+    if args.set:
+        from twin.axes import apply_axes, parse_setting
+
+        config = apply_axes(config, dict(parse_setting(s) for s in args.set))
     result = run_and_write(config, args.out, video=args.video, overhead_factor=args.overhead_factor,
                            progress=_progress(args))
     print(_one_line(result.summary))

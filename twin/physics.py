@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
@@ -50,12 +50,12 @@ class TwinPhysics(mjcf.Physics):
     """
 
     @classmethod
-    def from_world(cls, options: WorldOptions = WorldOptions()) -> "TwinPhysics":
+    def from_world(cls, options: WorldOptions = WorldOptions(), *, own_model: bool = False) -> "TwinPhysics":
         """The room with both cars, at rest: fresh data on the model compiled for ``options``.
 
         The last ``WORLD_CACHE_SIZE`` worlds compiled in this process are kept, so the runs of a
         sweep compile each world once; their ``MjModel`` is shared (treat ``physics.model`` as
-        read-only, or compile your own with ``from_mjcf_model(build_world(options))``).
+        read-only), unless ``own_model`` asks for a copy that may be changed (``twin.look``).
         """
         key = (cls, options)
         template = _WORLDS.pop(key, None)
@@ -64,7 +64,7 @@ class TwinPhysics(mjcf.Physics):
             while len(_WORLDS) >= WORLD_CACHE_SIZE:
                 _WORLDS.pop(next(iter(_WORLDS)))
         _WORLDS[key] = template  # the most recently used last
-        return template.copy(share_model=True)
+        return template.copy(share_model=not own_model)
 
     # ------------------------------------------------------------ names -> indices, once
     def _id(self, kind: mujoco.mjtObj, name: str) -> int:
@@ -123,6 +123,11 @@ class TwinPhysics(mjcf.Physics):
         if steps < 1:
             raise ValueError(f"steps: must be >= 1, got {steps!r}")
         self._drive.block_steps = int(steps)
+
+    def set_battery_emf_v(self, emf_v: float) -> None:
+        """The battery's EMF from the next step on (a draining battery, ``twin.faults``)."""
+        index = self._index
+        self._index = replace(index, supply=replace(index.supply, battery_emf_v=float(emf_v)))
 
     def drive_state(self) -> DriveState:
         """Bus voltage and battery current at the last solve of the supply (``advance``)."""

@@ -27,6 +27,8 @@ from controller.runfolder import RunFolder
 from controller.runlog import NPZ_NAME, write_frames
 from controller.telemetry import TelemetryRecord, TelemetryWriter
 from twin.camera import CameraConfig, FrameClock, OnboardCamera
+from twin.faults import FAULT_COLUMNS, FaultConfig, FaultInjector
+from twin.look import LookConfig, apply_look
 from twin.physics_params import FollowerPhysics, params_text
 from twin.scenarios import Scenario
 from twin.leader import LeaderDriver, TruckSpec
@@ -68,10 +70,21 @@ class RunConfig:
     """The preset ``params`` started from, recorded in summary.json (it does not change the run)."""
     params_path: Optional[Path] = None
     """The params file layered on the preset, recorded in summary.json (it does not change the run)."""
+    look: LookConfig = field(default_factory=LookConfig)
+    """The room's light and the ball's colour (``twin.look``)."""
+    faults: FaultConfig = field(default_factory=FaultConfig)
+    """What goes wrong (``twin.faults``); a run with faults has the ``FAULT_COLUMNS`` too."""
 
     @property
     def run_duration_s(self) -> float:
-        return check_duration_s(self.scenario.duration_s if self.duration_s is None else self.duration_s)
+        duration = check_duration_s(self.scenario.duration_s if self.duration_s is None else self.duration_s)
+        self.faults.check_times(duration)
+        return duration
+
+    @property
+    def telemetry_extra_columns(self) -> tuple[str, ...]:
+        """The columns after the controller's: the truth, and the faults' when there are any."""
+        return TRUTH_COLUMNS + (FAULT_COLUMNS if self.faults.active else ())
 
 
 @dataclass
@@ -93,13 +106,18 @@ class ClosedLoop:
         world = replace(scenario.world or WorldOptions(), ball=config.params.perception.color)
         if config.physics is not None:
             world = replace(world, physics=config.physics)
-        self.physics = TwinPhysics.from_world(world)
+        self.physics = TwinPhysics.from_world(world, own_model=config.look.active)  # the cached model stays as built
+        if config.look.active:
+            apply_look(self.physics.model.ptr, config.look)
         self.physics.reset()
         self.physics.place_follower(scenario.follower_start)
         self.physics.place_leader(scenario.leader_start)
         self.physics.set_command_latency(config.camera.latency_s)
         self.driver = LeaderDriver(TruckSpec.from_physics(self.physics), scenario.leader_start)
-        clock_seed, noise_seed = np.random.SeedSequence(config.seed).spawn(2)
+        clock_seed, noise_seed, fault_seed = np.random.SeedSequence(config.seed).spawn(3)
+        self.faults = (FaultInjector(config.faults, np.random.default_rng(fault_seed), config.camera.latency_s,
+                                     self.physics.numeric("follower/battery_emf_v"))
+                       if config.faults.active else None)
         self.clock = FrameClock(config.camera.rate_hz, config.camera.jitter_s, np.random.default_rng(clock_seed))
         self.camera = OnboardCamera(self.physics.model.ptr, config.camera, np.random.default_rng(noise_seed))
         self.follower = Follower(config.params, keep_mask=config.save_frames)
@@ -124,13 +142,22 @@ class ClosedLoop:
         physics.hold_sheet(raised)
         physics.sync_kinematics()
 
+    def next_capture_s(self) -> float:
+        """The capture time of the next frame the camera delivers."""
+        if self.faults is None:
+            return self.clock.next_s()
+        return self.faults.next_capture_s(self.clock.next_s, self.config.run_duration_s)
+
     def frame(self, t_capture_s: float) -> tuple[Command, dict, np.ndarray]:
         """Run to ``t_capture_s`` and close the loop once: (command, truth, frame)."""
         self._advance_to(round(t_capture_s / self.timestep_s))
         t_s = self.t_s
         image = self.camera.capture(self.physics.data.ptr, t_s - self.t_prev_s)
         command = self.follower.step(image, t_s)
-        self.physics.set_duties(command.duty_left, command.duty_right)
+        duties = (command.duty_left, command.duty_right)
+        if self.faults is not None:
+            duties = self.faults.command(self.physics, t_s, *duties)
+        self.physics.set_duties(*duties)
         self.t_prev_s = t_s
         return command, self._truth(t_s), image
 
@@ -142,6 +169,7 @@ class ClosedLoop:
             "follower_x_m": follower.x_m, "follower_y_m": follower.y_m, "follower_yaw_deg": follower.yaw_deg,
             "leader_x_m": leader.x_m, "leader_y_m": leader.y_m, "leader_yaw_deg": leader.yaw_deg,
             "sheet_raised": self.config.scenario.sheet_raised(t_s),
+            **(self.faults.row() if self.faults is not None else {}),
         }
 
     def close(self) -> None:
@@ -156,22 +184,29 @@ def _dtype(type_name: str) -> type:
     return {"bool": np.bool_, "int": np.int64}.get(type_name, np.float64)
 
 
-_DTYPES = {f.name: _dtype(f.type) for f in fields(TelemetryRecord)}
-_DTYPES.update({name: np.float64 for name in TRUTH_COLUMNS}, sheet_raised=np.bool_)
+_RECORD_DTYPES = {f.name: _dtype(f.type) for f in fields(TelemetryRecord)}
 
 
 class _Columns:
-    """The run's telemetry columns, grown in place: 8 bytes a value, not a Python object per frame."""
+    """The run's telemetry columns, grown in place: 8 bytes a value, not a Python object per frame.
+
+    The controller's columns take the record's types; the others (truth, faults) their first value's.
+    """
 
     def __init__(self, capacity: int = 1024) -> None:
         self.n = 0
-        self._arrays = {name: np.empty(capacity, dtype) for name, dtype in _DTYPES.items()}
+        self._arrays = {name: np.empty(capacity, dtype) for name, dtype in _RECORD_DTYPES.items()}
 
-    def add(self, record: TelemetryRecord, truth: Mapping[str, Any]) -> None:
-        if self.n == len(self._arrays["t_s"]):
-            self._arrays = {k: np.resize(a, 2 * len(a)) for k, a in self._arrays.items()}
-        for name, array in self._arrays.items():
-            array[self.n] = truth[name] if name in truth else getattr(record, name)
+    def add(self, record: TelemetryRecord, extra: Mapping[str, Any]) -> None:
+        capacity = len(self._arrays["t_s"])
+        if self.n == 0:
+            self._arrays.update({name: np.empty(capacity, np.asarray(v).dtype) for name, v in extra.items()})
+        elif self.n == capacity:
+            self._arrays = {k: np.resize(a, 2 * capacity) for k, a in self._arrays.items()}
+        for name in _RECORD_DTYPES:
+            self._arrays[name][self.n] = getattr(record, name)
+        for name, value in extra.items():
+            self._arrays[name][self.n] = value
         self.n += 1
 
     def columns(self) -> dict[str, np.ndarray]:
@@ -219,10 +254,10 @@ def _loop(config: RunConfig, loop: ClosedLoop, writer: Optional[TelemetryWriter]
         from tqdm import tqdm
         bar = tqdm(total=round(duration_s, 2), unit="sim s", desc=config.scenario.name, leave=False)
     try:
-        t_capture_s = loop.clock.next_s()
+        t_capture_s = loop.next_capture_s()
         while t_capture_s <= duration_s:
             command, truth, image = loop.frame(t_capture_s)
-            t_capture_s = loop.clock.next_s()
+            t_capture_s = loop.next_capture_s()
             columns.add(command.record, truth)
             if frames is not None:
                 frames.add(image, command.detection.mask)
@@ -275,7 +310,8 @@ def _simulate(config: RunConfig, folder: Optional[RunFolder], progress: bool) ->
     out_dir = None if folder is None else folder.path
     try:
         if out_dir is not None:
-            writer = TelemetryWriter(folder.part(out_dir / "telemetry.csv"), TRUTH_COLUMNS, flush_every_row=False)
+            writer = TelemetryWriter(folder.part(out_dir / "telemetry.csv"), config.telemetry_extra_columns,
+                                     flush_every_row=False)
         if config.save_frames:
             frames = _Frames(out_dir)
         start = time.perf_counter()
