@@ -25,7 +25,7 @@ def _start(text: str) -> Pose2D:
 
 
 def _replay_duties(args: argparse.Namespace) -> int:
-    from calibration.replay_duties import (MIN_BIN_FRAMES, TOLERANCE_DPS, TOLERANCE_FRAC, format_bins,
+    from calibration.replay_duties import (MIN_BIN_FRAMES, START, TOLERANCE_DPS, TOLERANCE_FRAC, format_bins,
                                            replay_run, write_replay)
     from controller.params import load_params, preset
     from twin.camera import CameraConfig
@@ -34,10 +34,11 @@ def _replay_duties(args: argparse.Namespace) -> int:
     params = preset(args.preset) if args.params is None else load_params(args.params, base=preset(args.preset))
     physics = model_physics() if args.params is None else load_physics(args.params)
     camera = CameraConfig(latency_s=args.latency)
+    start = START if args.start is None else args.start
     replay = replay_run(args.run_dir, physics=physics, perception=params.perception, camera=camera,
-                        start=args.start, seed=args.seed)
+                        start=start, seed=args.seed)
     print(f"{args.run_dir}: {len(replay.columns['t_s'])} frames replayed on the twin "
-          f"(latency {camera.latency_s:g} s, from ({args.start.x_m:g}, {args.start.y_m:g}) m, {args.start.yaw_deg:g} deg)")
+          f"(latency {camera.latency_s:g} s, from ({start.x_m:g}, {start.y_m:g}) m, {start.yaw_deg:g} deg)")
     print(format_bins(replay.bins))
     print(f"within: the twin's true median within {100 * TOLERANCE_FRAC:g} % (or {TOLERANCE_DPS:g} deg/s) of the "
           f"real car's, judged where the run has >= {MIN_BIN_FRAMES} frames with a rate")
@@ -50,9 +51,7 @@ def _replay_duties(args: argparse.Namespace) -> int:
 
 
 def add_replay_duties(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``replay-duties`` to the ``twin`` subparsers."""
-    from calibration.replay_duties import START
-
+    """Add ``replay-duties`` to the ``twin`` subparsers (importing nothing heavy: ``twin --help`` reads it)."""
     rep = subparsers.add_parser("replay-duties", help="a run's logged duties on the twin, open loop: yaw rate "
                                                       "from both cameras' frames, per frame and by duty pair")
     rep.add_argument("run_dir", type=Path, help="run folder: telemetry.csv (2019 or this project's) and frames.npz")
@@ -61,8 +60,8 @@ def add_replay_duties(subparsers: argparse._SubParsersAction) -> None:
     rep.add_argument("--params", type=Path, help="params file: its [twin] table sets the car's physics, its "
                                                  "[perception] the camera's field of view (Eq. 13)")
     rep.add_argument("--latency", type=float, default=0.1, help="logged frame to motors, s (default 0.1)")
-    rep.add_argument("--start", type=_start, default=START,
-                     help=f"X,Y,YAW_DEG where the twin's follower starts (default {START.x_m:g},{START.y_m:g},"
-                          f"{START.yaw_deg:g})")
+    rep.add_argument("--start", type=_start,
+                     help="X,Y,YAW_DEG where the twin's follower starts (default: the room's south-west, facing "
+                          "north-east, calibration.replay_duties.START)")
     rep.add_argument("--seed", type=int, default=0, help="seed of the twin camera's noise (default 0)")
     rep.set_defaults(handler=_replay_duties)

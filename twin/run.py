@@ -181,7 +181,7 @@ def _json_ready(summary: dict) -> dict:
 
 
 def _dtype(type_name: str) -> type:
-    return {"bool": np.bool_, "int": np.int64}.get(type_name, np.float64)
+    return {"bool": np.bool_, "int": np.int64, "str": np.object_}.get(type_name, np.float64)
 
 
 _RECORD_DTYPES = {f.name: _dtype(f.type) for f in fields(TelemetryRecord)}
