@@ -7,10 +7,12 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from calibration import overhead
+if TYPE_CHECKING:  # imported by the handler: ``twin --help`` reads this module
+    from calibration import overhead
 
 
 def plot_tracks(path: Path, tracks: np.ndarray, title: str) -> Path:
@@ -42,6 +44,7 @@ def plot_tracks(path: Path, tracks: np.ndarray, title: str) -> Path:
 
 def _print_alignment(log: Path, tracks: np.ndarray, calibration: overhead.RunCalibration) -> None:
     """The offset of video time over the log's ``time_s``: the follower's start, then the range match."""
+    from calibration import overhead
     from controller.telemetry import read_telemetry
 
     columns = read_telemetry(log)
@@ -55,6 +58,8 @@ def _print_alignment(log: Path, tracks: np.ndarray, calibration: overhead.RunCal
 
 
 def _overhead_track(args: argparse.Namespace) -> int:
+    from calibration import overhead
+
     if not args.video.is_file():
         raise ValueError(f"{args.video}: no such video file")
     calibration = overhead.load_calibration(args.calib)
@@ -81,4 +86,4 @@ def add_command(subparsers: argparse._SubParsersAction) -> None:
     cmd.add_argument("--calib", type=Path, required=True, help="the run's data/overhead/RUN.toml")
     cmd.add_argument("--out", type=Path, required=True, help="folder for overhead_track.csv and overhead_track.png")
     cmd.add_argument("--log", type=Path, help="the run's telemetry.csv: print the offset of video time over its time_s")
-    cmd.set_defaults(handler=_overhead_track)
+    cmd.set_defaults(handler=_overhead_track, needs_mujoco=False)
