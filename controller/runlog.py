@@ -33,6 +33,7 @@ from typing import Iterator, Optional
 
 import numpy as np
 
+from controller.runfolder import check_complete
 from controller.telemetry import read_telemetry
 
 LOG2019_COLUMNS = {
@@ -279,8 +280,7 @@ class RecordedRun:
 def load_run(run_dir: str | Path) -> RecordedRun:
     """Read a run folder's telemetry and check its frames; raises ``ValueError`` with the reason."""
     path = Path(run_dir)
-    if not path.is_dir():
-        raise ValueError(f"{path}: no such run folder")
+    check_complete(path)
     csv_path = path / CSV_NAME
     if not csv_path.is_file():
         raise ValueError(f"{path}: no {CSV_NAME} (a run folder holds {NPZ_NAME} and {CSV_NAME})")

@@ -14,7 +14,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from twin.cli import main
+from cli import main
 from twin.results import reproducible
 from twin.sweep_spec import load_spec
 
@@ -143,7 +143,7 @@ def _kill_group(proc: subprocess.Popen, sig: int = signal.SIGKILL) -> None:
 
 def test_kill_9_then_resume_on_a_cluster_gives_the_uninterrupted_table(head, swept, spec_path, tmp_path):
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "twin.cli", "sweep", str(spec_path), "--out", str(out),
+    proc = subprocess.Popen([sys.executable, "-m", "cli", "sweep", str(spec_path), "--out", str(out),
                              "--address", head, "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             start_new_session=True)
     try:

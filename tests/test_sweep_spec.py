@@ -4,7 +4,7 @@ import json
 import pytest
 
 from twin.axes import parse_setting, run_config
-from twin.cli import main
+from cli import main
 from twin.physics_params import model_physics
 from twin.sweep_spec import build_spec
 

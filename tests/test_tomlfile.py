@@ -98,7 +98,7 @@ def test_every_params_reader_refuses_a_bad_car_table(tmp_path):
 
 def test_twin_run_refuses_a_bad_car_table_as_follower_car_does(tmp_path, capfd, caplog):
     from controller.car.main import main as car_main
-    from twin.cli import main as twin_main
+    from cli import main as twin_main
     path = tmp_path / "car.toml"
     path.write_text("[car]\nwatchdog_s = -1\n")
     assert twin_main(["run", "straight", "--params", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2

@@ -11,6 +11,7 @@ from typing import Callable
 
 from twin.leader_path import LeaderPath
 from twin.physics import Pose2D, TwinPhysics
+from twin.pose import LeaderCommand
 
 
 @dataclass(frozen=True)
@@ -29,16 +30,6 @@ class TruckSpec:
     def from_physics(cls, physics: TwinPhysics) -> "TruckSpec":
         names = cls.__dataclass_fields__
         return cls(**{name: physics.numeric(f"truck/{name}") for name in names})
-
-
-@dataclass(frozen=True)
-class LeaderCommand:
-    """What the person at the truck's remote is doing: a mean speed and a turn."""
-
-    speed_mps: float = 0.0
-    """Mean speed reached by pulsing the binary throttle (negative: reverse)."""
-    turn_radius_m: float = math.inf
-    """Radius of the path, positive to the left, ``inf`` straight; reached by pulsing the binary steering."""
 
 
 def _on_time_s(t_s: float, hz: float, fraction: float) -> float:

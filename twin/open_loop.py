@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from twin.physics import Pose2D, TwinPhysics
+from twin.pose import ORIGIN
 
 
 @dataclass(frozen=True)
@@ -28,8 +29,6 @@ class Motion:
         return math.inf if abs(yaw_rate) < 1e-9 else self.speed_mps / yaw_rate
 
 
-ORIGIN = Pose2D(0.0, 0.0, 0.0)
-"""Where ``measure_motion`` starts by default: 1.9 m of floor ahead before the sofa."""
 
 
 def measure_motion(physics: TwinPhysics, duty_left: float, duty_right: float,

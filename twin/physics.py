@@ -12,12 +12,12 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field, replace
-from typing import NamedTuple
 
 import mujoco
 import numpy as np
 from dm_control import mjcf
 
+from twin.pose import Pose2D
 from twin.supply import DriveState, Supply, terminal_volts
 from twin.world import WorldOptions, build_world
 
@@ -30,14 +30,6 @@ SHEET_BODY = "sheet"
 SHEET_GAP_M = 0.12
 """The raised sheet hangs this far in front of the ball, towards the follower's camera."""
 _PARKED = np.array([0.0, 0.0, -1.0])
-
-
-class Pose2D(NamedTuple):
-    """A pose on the floor: position and heading (counter-clockwise from +x)."""
-
-    x_m: float
-    y_m: float
-    yaw_deg: float
 
 
 def _yaw_deg(quat: np.ndarray) -> float:

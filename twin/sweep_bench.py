@@ -36,7 +36,7 @@ def _mean_loop_s(out_dir: Path) -> float:
 
 def _killed_and_resumed(spec_path: Path, out_dir: Path) -> None:
     """Sweep in a child process, kill -9 its process group after KILL_AFTER rows, then --resume here."""
-    child = subprocess.Popen([sys.executable, "-m", "twin.cli", "sweep", str(spec_path), "--out", str(out_dir),
+    child = subprocess.Popen([sys.executable, "-m", "cli", "sweep", str(spec_path), "--out", str(out_dir),
                               "--workers", "2", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                              start_new_session=True)
     try:
