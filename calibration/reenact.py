@@ -149,6 +149,14 @@ def _truth_path(run: RecordedRun) -> LeaderPath:
                       np.ones(run.n_frames, bool))
 
 
+def _recorded_start(summary: dict) -> Pose2D:
+    """Where a twin run's follower started: its summary's ``follower_start``, else its scenario's."""
+    start = summary.get("follower_start")
+    if isinstance(start, list) and len(start) == 3 and all(isinstance(v, (int, float)) for v in start):
+        return Pose2D(*(float(v) for v in start))
+    return get_scenario(str(summary.get("scenario"))).follower_start
+
+
 def _raised_spans(t_s: np.ndarray, raised: np.ndarray) -> tuple[tuple[float, float], ...]:
     """A twin run's own sheet: up from each raised frame's time to the next frame's."""
     ends = np.append(t_s[1:], math.nextafter(float(t_s[-1]), math.inf))
@@ -169,7 +177,7 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
     start = START
     if summary is not None and leader_path_csv is None:
         path, path_source = _truth_path(run), "truth"
-        start = get_scenario(str(summary.get("scenario"))).follower_start
+        start = _recorded_start(summary)
         sheet = _raised_spans(t_s, np.asarray(run.log["sheet_raised"], bool)) if "sheet_raised" in run.log else ()
     else:
         drive = drive_logged_duties(t_s, np.asarray(run.log["duty_left"], float),

@@ -26,12 +26,12 @@ from controller.params import Params, preset
 from controller.runfolder import RunFolder
 from controller.runlog import NPZ_NAME, write_frames
 from controller.telemetry import TelemetryRecord, TelemetryWriter
-from twin.camera import CameraConfig, FrameClock, OnboardCamera
+from twin.camera import CameraConfig, FrameClock, LoggedClock, OnboardCamera
 from twin.faults import FAULT_COLUMNS, FaultConfig, FaultInjector
 from twin.look import LookConfig, apply_look
 from twin.physics_params import FollowerPhysics, params_text
 from twin.scenarios import Scenario
-from twin.leader import LeaderDriver, TruckSpec
+from twin.leader import LeaderDriver, PathDriver, TruckSpec
 from twin.physics import TwinPhysics
 from twin.summary import summarize
 from twin.world import WorldOptions
@@ -74,6 +74,8 @@ class RunConfig:
     """The room's light and the ball's colour (``twin.look``)."""
     faults: FaultConfig = field(default_factory=FaultConfig)
     """What goes wrong (``twin.faults``); a run with faults has the ``FAULT_COLUMNS`` too."""
+    frame_times_s: Optional[tuple[float, ...]] = None
+    """Capture at these times (a re-enacted run's logged ones) instead of the camera's clock."""
 
     @property
     def run_duration_s(self) -> float:
@@ -113,12 +115,14 @@ class ClosedLoop:
         self.physics.place_follower(scenario.follower_start)
         self.physics.place_leader(scenario.leader_start)
         self.physics.set_command_latency(config.camera.latency_s)
-        self.driver = LeaderDriver(TruckSpec.from_physics(self.physics), scenario.leader_start)
+        self.driver = (PathDriver(scenario.leader_path) if scenario.leader_path is not None
+                       else LeaderDriver(TruckSpec.from_physics(self.physics), scenario.leader_start))
         clock_seed, noise_seed, fault_seed = np.random.SeedSequence(config.seed).spawn(3)
         self.faults = (FaultInjector(config.faults, np.random.default_rng(fault_seed), config.camera.latency_s,
                                      self.physics.numeric("follower/battery_emf_v"))
                        if config.faults.active else None)
-        self.clock = FrameClock(config.camera.rate_hz, config.camera.jitter_s, np.random.default_rng(clock_seed))
+        self.clock = (LoggedClock(config.frame_times_s) if config.frame_times_s is not None
+                      else FrameClock(config.camera.rate_hz, config.camera.jitter_s, np.random.default_rng(clock_seed)))
         self.camera = OnboardCamera(self.physics.model.ptr, config.camera, np.random.default_rng(noise_seed))
         self.follower = Follower(config.params, keep_mask=config.save_frames)
         self.timestep_s = float(self.physics.model.opt.timestep)
@@ -277,6 +281,7 @@ def _summary(config: RunConfig, columns: dict[str, np.ndarray], wall_s: float) -
     duration_s = config.run_duration_s
     return {
         "scenario": config.scenario.name,
+        "follower_start": list(config.scenario.follower_start),
         "kalman": config.params.tracker.enabled,
         "seed": config.seed,
         "duration_s": duration_s,

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Optional
 from twin.pose import LeaderCommand, Pose2D
 
 if TYPE_CHECKING:
+    from twin.leader_path import LeaderPath
     from twin.world import WorldOptions
 
 START_RANGE_M = 0.75
@@ -51,10 +52,16 @@ class Scenario:
     world: Optional[WorldOptions] = None
     """The scene besides the cars and the room; the default ``WorldOptions()`` when None (built only
     when the scenario runs, so listing the scenarios compiles nothing)."""
+    leader_path: Optional[LeaderPath] = None
+    """A recorded path the truck follows instead of ``segments`` (a re-enacted run's)."""
+    start: Optional[Pose2D] = None
+    """Where the follower starts; None: behind the leader (``follower_start``)."""
 
     @property
     def follower_start(self) -> Pose2D:
-        """Behind the leader, facing it, the ball START_RANGE_M ahead of the camera."""
+        """``start``, or behind the leader, facing it, the ball START_RANGE_M ahead of the camera."""
+        if self.start is not None:
+            return self.start
         yaw = math.radians(self.leader_start.yaw_deg)
         back = START_RANGE_M + _CAMERA_AHEAD_M + _BALL_BEHIND_M
         return Pose2D(self.leader_start.x_m - back * math.cos(yaw),
