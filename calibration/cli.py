@@ -235,3 +235,6 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
 
     from calibration.overhead_cmd import add_command as add_overhead_track
     add_overhead_track(subparsers)
+
+    from calibration.reenact_cli import add_reenact
+    add_reenact(subparsers)

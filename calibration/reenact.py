@@ -123,21 +123,24 @@ def ball_ahead_m(physics: Optional[FollowerPhysics]) -> float:
     return float(twin.ball_position()[0])
 
 
-def in_view(camera_x_m: np.ndarray, camera_y_m: np.ndarray, camera_yaw_deg: np.ndarray, ball_x_m: np.ndarray,
-            ball_y_m: np.ndarray, perception: PerceptionParams) -> np.ndarray:
-    """Whether the ball is within the image's width, Eq. 13: azimuth in [beta_0, beta_0 + 100 alpha_x]."""
-    azimuth = wrap_deg(camera_yaw_deg - np.degrees(np.arctan2(ball_y_m - camera_y_m, ball_x_m - camera_x_m)))
-    left, right = perception.beta0_deg, perception.beta0_deg + 100.0 * perception.alpha_x_deg_per_pct
-    return (azimuth >= left) & (azimuth <= right)
+EDGE_MARGIN_DEG = 5.0
+"""A ball last seen this far inside both image edges did not leave the view: something hid it."""
 
 
-def _obscured_spans(t_s: np.ndarray, visible: np.ndarray, in_sight: np.ndarray) -> tuple[tuple[float, float], ...]:
-    """The log's blind spans over which the ball stayed in view for most frames: (from, to) of the sheet."""
+def obscured_spans(t_s: np.ndarray, visible: np.ndarray, angle_deg: np.ndarray,
+                   perception: PerceptionParams) -> tuple[tuple[float, float], ...]:
+    """The log's blind spans that began with the ball well inside the image: (from, to) of the sheet.
+
+    The image spans Eq. 13's azimuths [beta_0, beta_0 + 100 alpha_x]; a ball that vanished within
+    ``EDGE_MARGIN_DEG`` of an edge (or before any sighting) left the view, and needs no sheet.
+    """
+    left = perception.beta0_deg + EDGE_MARGIN_DEG
+    right = perception.beta0_deg + 100.0 * perception.alpha_x_deg_per_pct - EDGE_MARGIN_DEG
     spans = []
     for span in blind_spans(t_s, visible):
-        frames = (t_s >= span.start_s) & (t_s < span.start_s + span.length_s) & ~visible
-        end = span.start_s + span.length_s
-        if frames.any() and np.mean(in_sight[frames]) > 0.5:
+        before = np.flatnonzero(visible & (t_s < span.start_s))
+        if len(before) and left <= angle_deg[before[-1]] <= right:
+            end = span.start_s + span.length_s
             spans.append((span.start_s, end if end > span.start_s else math.nextafter(end, math.inf)))
     return tuple(spans)
 
@@ -191,11 +194,8 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
             angle_deg = np.asarray(run.log.get("angle_deg", np.full(run.n_frames, np.nan)), float)
             path = reconstruct(t_s, drive.camera_x_m, drive.camera_y_m, yaw, visible, range_m, angle_deg, ahead)
             path_source = "log"
-        poses = np.array([path.pose_at(t) for t in t_s])
-        ball_x = poses[:, 0] + ahead * np.cos(np.radians(poses[:, 2]))
-        ball_y = poses[:, 1] + ahead * np.sin(np.radians(poses[:, 2]))
-        sight = in_view(drive.camera_x_m, drive.camera_y_m, yaw, ball_x, ball_y, params.perception)
-        sheet = _obscured_spans(t_s, visible, sight)
+        sheet = obscured_spans(t_s, visible, np.asarray(run.log.get("angle_deg", np.zeros(run.n_frames)), float),
+                               params.perception)
     first = path.pose_at(0.0)
     scenario = Scenario(
         name=f"reenact-{run.path.name}", description=f"re-enactment of {run.path}",
@@ -209,3 +209,125 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
 def comparison(reenactment: Reenactment, twin_columns: dict[str, np.ndarray]) -> Comparison:
     """The run's log against the twin's, frame by frame."""
     return compare_logs(reenactment.run.log, twin_columns)
+
+
+# ---------------------------------------------------------------- running it
+
+OUTPUTS = ("leader_path.csv", "compare.csv", "compare.png", "reenact.json", "reenact.mp4")
+"""The files ``reenact`` writes beside the twin's run folder ``twin/``; a rerun clears them first."""
+TWIN_DIR = "twin"
+
+
+def run_config(reenactment: Reenactment, *, save_frames: bool) -> "RunConfig":
+    """The closed-loop run of a re-enactment: its scenario, captured at the logged times."""
+    from twin.run import RunConfig
+
+    return RunConfig(reenactment.scenario, reenactment.params, reenactment.camera, reenactment.seed,
+                     save_frames=save_frames, physics=reenactment.physics,
+                     frame_times_s=reenactment.frame_times_s)
+
+
+def summary(reenactment: Reenactment, compared: Comparison) -> dict:
+    """``reenact.json``: what was re-enacted, how, and the comparison's numbers."""
+    numbers = compared.summary()
+    real_blind, twin_blind = compared.real_blind, compared.twin_blind
+    return {
+        "run": str(reenactment.run.path),
+        "params": reenactment.params_source,
+        "kalman": reenactment.params.tracker.enabled,
+        "physics": "model" if reenactment.physics is None else "[twin] table",
+        "seed": reenactment.seed,
+        "leader_path": reenactment.path_source,
+        "sheet_raised_s": [list(span) for span in reenactment.scenario.sheet_raised_s],
+        **numbers,
+        "first_blind_start_difference_s": (twin_blind[0].start_s - real_blind[0].start_s
+                                           if real_blind and twin_blind else None),
+        "first_blind_length_difference_s": (twin_blind[0].length_s - real_blind[0].length_s
+                                            if real_blind and twin_blind else None),
+    }
+
+
+def reenact(run_dir: str | Path, out_dir: str | Path, *, params_file: Optional[str] = None,
+            preset_name: Optional[str] = None, leader_path_csv: Optional[str] = None, seed: Optional[int] = None,
+            video: bool = False, progress: bool = False) -> tuple[Reenactment, Comparison]:
+    """Re-enact ``run_dir`` into ``out_dir``: the twin's run in ``out_dir/twin``, the comparison beside it."""
+    from controller.runfolder import RunFolder
+    from twin.plots import save_figure
+    from twin.run import run_and_write
+
+    reenactment, _ = prepare(run_dir, params_file=params_file, preset_name=preset_name,
+                             leader_path_csv=leader_path_csv, seed=seed)
+    out_dir = Path(out_dir)
+    with RunFolder(out_dir, clears=OUTPUTS) as folder:
+        result = run_and_write(run_config(reenactment, save_frames=video), out_dir / TWIN_DIR, plot=True,
+                               progress=progress)
+        compared = comparison(reenactment, result.columns)
+        reenactment.scenario.leader_path.write_csv(folder.part(out_dir / "leader_path.csv"))
+        compared.write_csv(folder.part(out_dir / "compare.csv"))
+        save_figure(compare_figure(compared, reenactment.run.path.name), folder.part(out_dir / "compare.png"))
+        (folder.part(out_dir / "reenact.json")).write_text(
+            json.dumps(_json_ready(summary(reenactment, compared)), indent=2) + "\n", encoding="utf-8")
+        if video:
+            write_video(reenactment, result, compared, folder.part(out_dir / "reenact.mp4"))
+        folder.commit()
+    return reenactment, compared
+
+
+def _json_ready(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_ready(v) for v in value]
+    return value
+
+
+def compare_figure(compared: Comparison, title: str):
+    """``compare.png``: the real log against the twin's, range, angle, duties and visibility against time."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    table, t = compared.table, compared.table["t_s"]
+    fig = Figure(figsize=(9, 8.5))
+    axes = fig.subplots(4, 1, sharex=True)
+    for ax, column, unit in ((axes[0], "range_m", "raw range, m"), (axes[1], "angle_deg", "raw angle, deg")):
+        for which, style in (("real", "o"), ("twin", "x")):
+            seen = table[f"{which}_visible"]
+            ax.plot(t[seen], table[f"{which}_{column}"][seen], style, ms=3, label=f"{which} (2019 log)" if
+                    which == "real" else "twin")
+        ax.set_ylabel(unit)
+        ax.legend(loc="best", fontsize=8)
+    for column, color in (("duty_left", "tab:blue"), ("duty_right", "tab:red")):
+        axes[2].plot(t, table[f"real_{column}"], "-", color=color, label=f"real {column}")
+        axes[2].plot(t, table[f"twin_{column}"], "--", color=color, label=f"twin {column}")
+    axes[2].set_ylabel("duty")
+    axes[2].legend(loc="best", fontsize=7, ncol=2)
+    axes[3].step(t, table["real_visible"].astype(float) + 0.02, where="post", label="real")
+    axes[3].step(t, table["twin_visible"].astype(float) - 0.02, where="post", label="twin")
+    axes[3].set_ylabel("ball seen")
+    axes[3].set_xlabel("t, s")
+    axes[3].legend(loc="best", fontsize=8)
+    fig.suptitle(f"{title}: visibility agrees on {100 * compared.visibility_agreement:.0f} % of frames")
+    return fig
+
+
+def write_video(reenactment: Reenactment, result, compared: Comparison, path: Path) -> None:
+    """``reenact.mp4``: the recorded onboard frame | the twin's | the twin's mask | both logs' lines."""
+    from twin.video import RunVideo, upscale
+
+    real_frames, table = reenactment.run.camera, compared.table
+    fps = 1.0 / max(float(np.median(np.diff(table["t_s"]))), 1e-3)
+    with RunVideo(path, fps) as video:
+        for i, t in enumerate(table["t_s"]):
+            twin_frame = np.asarray(result.frames[i])
+            real = np.asarray(real_frames[i]) if real_frames is not None else np.zeros_like(twin_frame)
+            lines = [f"t {t:.2f} s   left: the 2019 car, right: the twin"]
+            for which in ("real", "twin"):
+                seen = bool(table[f"{which}_visible"][i])
+                sight = (f"{table[f'{which}_range_m'][i]:.2f} m {table[f'{which}_angle_deg'][i]:+.1f} deg"
+                         if seen else "no ball")
+                lines += [f"{which}: {sight}",
+                          f"  duty L {table[f'{which}_duty_left'][i]:.2f}  R {table[f'{which}_duty_right'][i]:.2f}"]
+            video.add(upscale(real, 240), twin_frame, np.asarray(result.masks[i]), lines)

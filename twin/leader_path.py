@@ -14,6 +14,8 @@ import numpy as np
 PATH_COLUMNS = ("t_s", "x_m", "y_m", "yaw_deg", "source")
 """The columns of ``leader_path.csv``; ``source`` is ``seen`` or ``filled``."""
 SOURCES = ("seen", "filled")
+KNOT_TOLERANCE_S = 1e-9
+"""A time this close to a row's is that row's (sums of 2 ms steps differ from their product in the last bit)."""
 
 
 @dataclass(frozen=True)
@@ -37,10 +39,11 @@ class LeaderPath:
             raise ValueError("leader path: x_m, y_m and yaw_deg must be finite")
 
     def pose_at(self, t_s: float) -> tuple[float, float, float]:
-        """(x_m, y_m, yaw_deg) at ``t_s``: a row's own values at its time, linear between rows (the
-        heading along the shorter way round), the first or last row outside them."""
-        row = int(np.searchsorted(self.t_s, t_s))
-        if row < len(self.t_s) and self.t_s[row] == t_s:
+        """(x_m, y_m, yaw_deg) at ``t_s``: a row's own values at its time (within ``KNOT_TOLERANCE_S``),
+        linear between rows (the heading along the shorter way round), the first or last row outside them."""
+        row = int(np.clip(np.searchsorted(self.t_s, t_s), 1, len(self.t_s) - 1))
+        row = row if abs(self.t_s[row] - t_s) <= abs(self.t_s[row - 1] - t_s) else row - 1
+        if abs(self.t_s[row] - t_s) <= KNOT_TOLERANCE_S:
             return float(self.x_m[row]), float(self.y_m[row]), float(self.yaw_deg[row])
         x = float(np.interp(t_s, self.t_s, self.x_m))
         y = float(np.interp(t_s, self.t_s, self.y_m))

@@ -1,0 +1,62 @@
+"""``twin reenact RUN_DIR``: a recorded run replayed in closed loop along its truck's path, and compared.
+
+    twin reenact data/real_runs/leftTurnKalman --out out/reenact_ltk --video
+
+Writes the twin's run folder ``OUT/twin`` and, beside it, ``leader_path.csv``, ``compare.csv``,
+``compare.png``, ``reenact.json`` (and ``reenact.mp4``); prints the comparison's numbers
+(``calibration.reenact``). Bad input raises ``ValueError``: one line and exit code 2.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _span_text(spans: list) -> str:
+    return ", ".join(f"{start:.2f} s for {length:.2f} s" for start, length in spans) or "none"
+
+
+def _reenact(args: argparse.Namespace) -> int:
+    from calibration.reenact import reenact, summary
+
+    out = args.out or Path("out") / "reenact" / Path(args.run_dir).resolve().name
+    reenactment, compared = reenact(args.run_dir, out, params_file=args.params, preset_name=args.preset,
+                                    leader_path_csv=args.leader_path, seed=args.seed, video=args.video,
+                                    progress=not args.quiet)
+    s = summary(reenactment, compared)
+    print(f"{args.run_dir}: re-enacted with {s['params']} (filter {'on' if s['kalman'] else 'off'}), physics "
+          f"{s['physics']}, truck path from the {s['leader_path']}, seed {s['seed']}")
+    print(f"visibility agrees on {100 * s['visibility_agreement']:.1f} % of {s['frames']} frames; "
+          f"both see the ball in {s['both_visible_frames']}")
+    print(f"blind spans: real {_span_text(s['real_blind_spans'])}; twin {_span_text(s['twin_blind_spans'])}")
+    print(f"RMS over frames both see: range {s['rms_range_m']:.3f} m, angle {s['rms_angle_deg']:.2f} deg, "
+          f"duty left {s['rms_duty_left']:.3f}, right {s['rms_duty_right']:.3f}")
+    print(f"final range: real {s['real_final_range_m']:.2f} m, twin {s['twin_final_range_m']:.2f} m")
+    print(f"wrote {out}")
+    return 0
+
+
+def add_reenact(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``reenact`` to the ``twin`` subparsers (importing nothing heavy: ``twin --help`` reads it)."""
+    cmd = subparsers.add_parser("reenact", help="a recorded run in closed loop along its truck's path, "
+                                                "compared with its log frame by frame")
+    cmd.add_argument("run_dir", type=Path, help="run folder: the 2019 car's, `follower-car run`'s or `twin run`'s")
+    cmd.add_argument("--out", type=Path, help="output folder (default out/reenact/RUN_NAME)")
+    cmd.add_argument("--preset", help="controller preset (default: the run's params.toml, else flown2019)")
+    cmd.add_argument("--params", help="params file on top of --preset (or of its own preset line); its [twin] "
+                                      "table sets the physics (default for 2019 logs: calibration/twin_runs2019.toml)")
+    cmd.add_argument("--seed", type=_seed, help="seed of the sensor noise (default: the run's own, else 0)")
+    cmd.add_argument("--leader-path", help="leader_path.csv to move the truck along instead of rebuilding it")
+    cmd.add_argument("--video", action="store_true", help="also write reenact.mp4 (real | twin | mask | logs)")
+    cmd.add_argument("--quiet", action="store_true", help="no progress bar")
+    cmd.set_defaults(handler=_reenact)

@@ -1,0 +1,72 @@
+"""calibration/reenact.py and `twin reenact`: a run re-enacted in closed loop, against its own log."""
+import contextlib
+import json
+
+import numpy as np
+import pytest
+
+from calibration.reenact import obscured_spans, reenact
+from cli import main
+from controller.params import preset
+from twin.run import RunConfig, run_and_write
+from twin.scenarios import get_scenario
+
+
+def test_only_a_ball_lost_inside_the_image_was_hidden():
+    perception = preset("flown2019").perception  # the image spans -29.2 to +20.3 deg (Eq. 13)
+    t = np.arange(10) * 0.1
+    visible = np.array([1, 1, 0, 0, 1, 1, 0, 0, 1, 0], bool)
+    angle = np.array([0.0, 2.0, 0, 0, -20.0, -27.0, 0, 0, 3.0, 0])
+    # lost at +2 deg: hidden (the sheet); lost at -27 deg, 2 deg from the left edge: it left the view;
+    # the last span starts at +3 deg and lasts to the last frame
+    assert obscured_spans(t, visible, angle, perception) == ((0.2, pytest.approx(0.4)), (0.9, pytest.approx(0.9)))
+
+
+def test_a_twin_run_re_enacted_is_itself_byte_for_byte(tmp_path):
+    config = RunConfig(get_scenario("sporadic-obscuration"), seed=3, duration_s=5.0, preset_name="paper")
+    run_and_write(config, tmp_path / "run", plot=False)
+    reenactment, compared = reenact(tmp_path / "run", tmp_path / "re")
+    assert reenactment.path_source == "truth"
+    assert (tmp_path / "re" / "twin" / "telemetry.csv").read_bytes() == (tmp_path / "run" / "telemetry.csv").read_bytes()
+    summary = json.loads((tmp_path / "re" / "reenact.json").read_text())
+    assert summary["visibility_agreement"] == 1.0 and summary["rms_range_m"] == 0.0 and summary["rms_duty_left"] == 0.0
+    assert len(summary["real_blind_spans"]) >= 1 and summary["real_blind_spans"] == summary["twin_blind_spans"]
+
+
+def test_the_2019_left_turn_re_enacted_from_its_log(real_runs, tmp_path, capsys):
+    out = tmp_path / "ltk"
+    assert main(["reenact", str(real_runs / "leftTurnKalman"), "--out", str(out), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "filter on" in printed and "truck path from the log" in printed
+    summary = json.loads((out / "reenact.json").read_text())
+    assert summary["leader_path"] == "log" and summary["sheet_raised_s"] == []  # the truck left the view: no sheet
+    assert summary["frames"] == 91 and summary["real_blind_spans"][0][0] == 4.33
+    # measured 2026-12-14: 74.7 % agreement, the twin keeps the truck at the image's edge (see README)
+    assert summary["visibility_agreement"] >= 0.7
+    assert summary["rms_duty_left"] <= 0.15 and summary["rms_duty_right"] <= 0.15
+    assert abs(summary["twin_final_range_m"] - summary["real_final_range_m"]) < 0.1
+    path = (out / "leader_path.csv").read_text().splitlines()
+    assert path[0] == "t_s,x_m,y_m,yaw_deg,source" and len(path) == 92
+    assert sum(line.endswith(",filled") for line in path) == 23  # the 23 blind frames
+    assert (out / "compare.png").stat().st_size > 10_000 and (out / "twin" / "telemetry.csv").is_file()
+
+
+def test_the_2019_obscuration_gets_the_sheet_over_its_blind_spans(real_runs, tmp_path):
+    reenactment, compared = reenact(real_runs / "sporadicObscurationNoKalman", tmp_path / "sp")
+    assert not reenactment.params.tracker.enabled  # the log says the filter was off
+    assert len(reenactment.scenario.sheet_raised_s) == len(compared.real_blind) == 5
+    assert compared.visibility_agreement >= 0.9
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["reenact", "{tmp}/nowhere"], "no such run folder"),
+    (["reenact", "{runs}/leftTurnKalman", "--seed", "-1"], "--seed"),
+    (["reenact", "{runs}/leftTurnKalman", "--leader-path", "{tmp}/none.csv", "--out", "{tmp}/o"], "none.csv"),
+])
+def test_bad_input_is_one_line(real_runs, tmp_path, capsys, argv, message):
+    argv = [a.format(tmp=tmp_path, runs=real_runs) for a in argv]
+    with pytest.raises(SystemExit) if "--seed" in argv else contextlib.nullcontext():
+        assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert message in err[-1] and "Traceback" not in "\n".join(err)
+
