@@ -331,3 +331,53 @@ def write_video(reenactment: Reenactment, result, compared: Comparison, path: Pa
                 lines += [f"{which}: {sight}",
                           f"  duty L {table[f'{which}_duty_left'][i]:.2f}  R {table[f'{which}_duty_right'][i]:.2f}"]
             video.add(upscale(real, 240), twin_frame, np.asarray(result.masks[i]), lines)
+
+
+# ---------------------------------------------------------------- the report's claims over seeds
+
+CLAIM_COLUMNS = ("kalman", "seed", "found_again", "lost_once", "lost_at_end", "blind_s", "rms_range_error_m",
+                 "mean_range_m")
+"""``claims.csv``: one row per closed-loop run of the re-enacted scenario."""
+
+
+def seed_runs(reenactment: Reenactment, seeds: int) -> list[dict]:
+    """The re-enacted scenario with the filter on and off, ``seeds`` runs each, on the camera's own clock.
+
+    Unlike ``reenact``, which captures at the logged times, each run draws its frame times (the log's
+    median rate, the camera's jitter) and its sensor noise from its seed, so the runs differ as
+    repeated drives would (Section VI's claims, counted).
+    """
+    from twin.outcomes import outcomes
+    from twin.run import RunConfig, run
+
+    if seeds < 1:
+        raise ValueError(f"--seeds: must be >= 1, got {seeds}")
+    t_s = np.asarray(reenactment.frame_times_s)
+    camera = replace(reenactment.camera, rate_hz=float(1.0 / np.median(np.diff(t_s))))
+    rows = []
+    for kalman in (True, False):
+        params = replace(reenactment.params, tracker=replace(reenactment.params.tracker, enabled=kalman))
+        for seed in range(seeds):
+            result = run(RunConfig(reenactment.scenario, params, camera, seed, physics=reenactment.physics))
+            happened = outcomes(result.columns)
+            rows.append({"kalman": kalman, "seed": seed, **{k: happened[k] for k in ("found_again", "lost_once",
+                                                                                      "blind_s")},
+                         **{k: result.summary[k] for k in ("lost_at_end", "rms_range_error_m", "mean_range_m")}})
+    return rows
+
+
+def claims_text(rows: list[dict]) -> list[str]:
+    """The claims' lines: found again (Wilson 95 %) and the range error against r_d (bootstrap 95 %)."""
+    from twin.aggregate import bootstrap_mean, newcombe, wilson
+
+    lines, found = [], {}
+    for kalman in (True, False):
+        mine = [r for r in rows if r["kalman"] == kalman]
+        lost = [r for r in mine if r["lost_once"]]
+        found[kalman] = wilson(sum(r["found_again"] for r in lost), len(lost))
+        error = bootstrap_mean([r["rms_range_error_m"] for r in mine])
+        lines.append(f"filter {'on ' if kalman else 'off'}: lost the truck in {len(lost)} of {len(mine)} runs, "
+                     f"found it again in {found[kalman].text('.2f')} of those; rms range error against r_d "
+                     f"{error.text('.3f')} m")
+    lines.append(f"found again, filter on minus off: {newcombe(found[True], found[False]).text('+.2f')}")
+    return lines

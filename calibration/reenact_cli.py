@@ -22,14 +22,47 @@ def _seed(text: str) -> int:
     return value
 
 
+def _positive(text: str) -> int:
+    value = _seed(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError("must be >= 1")
+    return value
+
+
 def _span_text(spans: list) -> str:
     return ", ".join(f"{start:.2f} s for {length:.2f} s" for start, length in spans) or "none"
+
+
+def _claims(args: argparse.Namespace, out: Path) -> int:
+    import csv
+
+    from calibration.reenact import CLAIM_COLUMNS, claims_text, prepare, seed_runs
+    from controller.runfolder import RunFolder
+
+    reenactment, _ = prepare(args.run_dir, params_file=args.params, preset_name=args.preset,
+                             leader_path_csv=args.leader_path)
+    rows = seed_runs(reenactment, args.seeds)
+    lines = [f"{args.run_dir} re-enacted over seeds 0-{args.seeds - 1} ({reenactment.params_source}, physics "
+             f"{'model' if reenactment.physics is None else '[twin] table'}, truck path from the "
+             f"{reenactment.path_source})", *claims_text(rows)]
+    with RunFolder(out, clears=("claims.csv", "claims.md")) as folder:
+        with open(folder.part(out / "claims.csv"), "w", newline="", encoding="utf-8") as f:
+            writer = csv.DictWriter(f, CLAIM_COLUMNS)
+            writer.writeheader()
+            writer.writerows(rows)
+        folder.part(out / "claims.md").write_text("\n\n".join(lines) + "\n", encoding="utf-8")
+        folder.commit()
+    print("\n".join(lines))
+    print(f"wrote {out / 'claims.csv'}, {out / 'claims.md'}")
+    return 0
 
 
 def _reenact(args: argparse.Namespace) -> int:
     from calibration.reenact import reenact, summary
 
     out = args.out or Path("out") / "reenact" / Path(args.run_dir).resolve().name
+    if args.seeds is not None:
+        return _claims(args, out)
     reenactment, compared = reenact(args.run_dir, out, params_file=args.params, preset_name=args.preset,
                                     leader_path_csv=args.leader_path, seed=args.seed, video=args.video,
                                     progress=not args.quiet)
@@ -58,5 +91,7 @@ def add_reenact(subparsers: argparse._SubParsersAction) -> None:
     cmd.add_argument("--seed", type=_seed, help="seed of the sensor noise (default: the run's own, else 0)")
     cmd.add_argument("--leader-path", help="leader_path.csv to move the truck along instead of rebuilding it")
     cmd.add_argument("--video", action="store_true", help="also write reenact.mp4 (real | twin | mask | logs)")
+    cmd.add_argument("--seeds", type=_positive, help="instead: N closed-loop runs with the filter on and N with it "
+                                                     "off, on the camera's own clock; claims.csv and claims.md")
     cmd.add_argument("--quiet", action="store_true", help="no progress bar")
     cmd.set_defaults(handler=_reenact)

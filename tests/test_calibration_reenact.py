@@ -70,3 +70,25 @@ def test_bad_input_is_one_line(real_runs, tmp_path, capsys, argv, message):
     err = capsys.readouterr().err.strip().splitlines()
     assert message in err[-1] and "Traceback" not in "\n".join(err)
 
+
+
+def test_claims_count_found_again_among_the_runs_that_lost_the_truck():
+    from calibration.reenact import claims_text
+    rows = [{"kalman": True, "lost_once": lost, "found_again": found, "rms_range_error_m": 0.2}
+            for lost, found in ((True, True), (True, True), (True, False), (False, False))]
+    rows += [{"kalman": False, "lost_once": True, "found_again": False, "rms_range_error_m": 0.5} for _ in range(4)]
+    lines = claims_text(rows)
+    assert lines[0].startswith("filter on : lost the truck in 3 of 4 runs, found it again in 0.67 [0.21, 0.94]")
+    assert "rms range error against r_d 0.200 [0.200, 0.200] m" in lines[0]
+    assert lines[1].startswith("filter off: lost the truck in 4 of 4 runs, found it again in 0.00 [0.00, 0.49]")
+
+
+def test_claims_over_seeds_through_the_command(real_runs, tmp_path, capsys):
+    out = tmp_path / "claims"
+    assert main(["reenact", str(real_runs / "sporadicObscurationNoKalman"), "--seeds", "2", "--out", str(out),
+                 "--quiet"]) == 0
+    rows = (out / "claims.csv").read_text().splitlines()
+    assert rows[0] == "kalman,seed,found_again,lost_once,lost_at_end,blind_s,rms_range_error_m,mean_range_m"
+    assert len(rows) == 5 and [r.split(",")[:2] for r in rows[1:]] == [
+        ["True", "0"], ["True", "1"], ["False", "0"], ["False", "1"]]
+    assert "filter on minus off" in (out / "claims.md").read_text()
