@@ -28,10 +28,12 @@ from calibration.log_compare import Comparison, blind_spans, compare_logs
 from calibration.replay_duties import START, drive_logged_duties
 from controller.params import Params, PerceptionParams, load_params, preset
 from controller.runlog import PARAMS_NAME, RecordedRun, load_run
+from controller.tomlfile import load_toml
 from twin.camera import CameraConfig
-from twin.leader_path import LeaderPath, read_leader_path, wrap_deg
+from twin.leader_path import LeaderPath, read_leader_path
 from twin.physics import Pose2D, TwinPhysics
-from twin.physics_params import FollowerPhysics, load_physics
+from twin.physics_params import TABLE as TWIN_TABLE, FollowerPhysics, load_physics
+from twin.run import RunConfig, RunResult, run, run_and_write
 from twin.scenarios import Scenario, get_scenario
 from twin.world import WorldOptions
 
@@ -95,13 +97,8 @@ def _settings(run: RecordedRun, params_file: Optional[str], preset_name: Optiona
 
 
 def _physics_of(path: str) -> Optional[FollowerPhysics]:
-    """The ``[twin]`` table of a params file, or None when it has none."""
-    import tomllib
-    try:
-        has_twin = "twin" in tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
-        has_twin = False  # load_params has already named what is wrong with the file
-    return load_physics(path) if has_twin else None
+    """The ``[twin]`` table of a params file, or None when it has none (the model's own physics)."""
+    return load_physics(path) if load_toml(path, lambda tables: TWIN_TABLE in tables, "params") else None
 
 
 def _camera(summary: Optional[dict]) -> CameraConfig:
@@ -218,10 +215,8 @@ OUTPUTS = ("leader_path.csv", "compare.csv", "compare.png", "reenact.json", "ree
 TWIN_DIR = "twin"
 
 
-def run_config(reenactment: Reenactment, *, save_frames: bool) -> "RunConfig":
+def run_config(reenactment: Reenactment, *, save_frames: bool) -> RunConfig:
     """The closed-loop run of a re-enactment: its scenario, captured at the logged times."""
-    from twin.run import RunConfig
-
     return RunConfig(reenactment.scenario, reenactment.params, reenactment.camera, reenactment.seed,
                      save_frames=save_frames, physics=reenactment.physics,
                      frame_times_s=reenactment.frame_times_s)
@@ -253,7 +248,6 @@ def reenact(run_dir: str | Path, out_dir: str | Path, *, params_file: Optional[s
     """Re-enact ``run_dir`` into ``out_dir``: the twin's run in ``out_dir/twin``, the comparison beside it."""
     from controller.runfolder import RunFolder
     from twin.plots import save_figure
-    from twin.run import run_and_write
 
     reenactment, _ = prepare(run_dir, params_file=params_file, preset_name=preset_name,
                              leader_path_csv=leader_path_csv, seed=seed)
@@ -313,7 +307,7 @@ def compare_figure(compared: Comparison, title: str):
     return fig
 
 
-def write_video(reenactment: Reenactment, result, compared: Comparison, path: Path) -> None:
+def write_video(reenactment: Reenactment, result: RunResult, compared: Comparison, path: Path) -> None:
     """``reenact.mp4``: the recorded onboard frame | the twin's | the twin's mask | both logs' lines."""
     from twin.video import RunVideo, upscale
 
@@ -348,7 +342,6 @@ def seed_runs(reenactment: Reenactment, seeds: int) -> list[dict]:
     repeated drives would (Section VI's claims, counted).
     """
     from twin.outcomes import outcomes
-    from twin.run import RunConfig, run
 
     if seeds < 1:
         raise ValueError(f"--seeds: must be >= 1, got {seeds}")
