@@ -65,20 +65,20 @@ def main(argv: list[str] | None = None) -> None:
         (one, one_dir), (two, two_dir) = (min(runs[w], key=lambda r: r[0].wall_s) for w in (1, 2))
         _killed_and_resumed(spec_path, Path(tmp) / "killed")
         same = reproducible(read_results(Path(tmp) / "killed")) == reproducible(read_results(two_dir))
-        lines = [_row("sweep", "value", "target"), _row("-" * 50, "-" * 14, "-" * 22),
-                 _row(f"{CELLS} cells (5 s left turn), 1 worker, best of {REPEATS}", f"{one.wall_s:.1f} s", ""),
-                 _row(f"{CELLS} cells, 2 workers", f"{two.wall_s:.1f} s", ""),
-                 _row("speed-up, 2 workers against 1", f"{one.wall_s / two.wall_s:.2f}x", ">= 1.8x on 2 cores"),
-                 _row("Ray start-up (local cluster), 1 / 2 workers", f"{one.ray_start_s:.1f} / {two.ray_start_s:.1f} s", ""),
+        lines = [_row("sweep", "value", "same run", "target"), _row("-" * 46, "-" * 13, "-" * 30, "-" * 24),
+                 _row(f"{CELLS} cells (5 s left turn), 1 worker, best of {REPEATS}", f"{one.wall_s:.1f} s", "", ""),
+                 _row(f"{CELLS} cells, 2 workers", f"{two.wall_s:.1f} s", "", ""),
+                 _row("speed-up, 2 workers against 1", f"{one.wall_s / two.wall_s:.2f}x", "1 worker", ">= 1.8x on 2 cores"),
+                 _row("Ray start-up (local cluster), 1 / 2 workers", f"{one.ray_start_s:.1f} / {two.ray_start_s:.1f} s", "", ""),
                  _row("closed loop per cell, 1 / 2 workers (machine load)",
-                      f"{_mean_loop_s(one_dir):.2f} / {_mean_loop_s(two_dir):.2f} s",
+                      f"{_mean_loop_s(one_dir):.2f} / {_mean_loop_s(two_dir):.2f} s", "",
                       "equal when 2 cores are free"),
-                 _row(f"kill -9 after {KILL_AFTER} rows, --resume: same table", "yes" if same else "NO", "yes")]
+                 _row(f"kill -9 after {KILL_AFTER} rows, --resume: same table", "yes" if same else "NO", "uninterrupted", "yes")]
         if "--fig5" in argv:
             start = time.perf_counter()
             fig5 = run_sweep(load_spec(FIG5_SPEC), Path(tmp) / "fig5")
             lines.append(_row(f"fig5 claims spec, {fig5.cells} runs, {fig5.workers} workers",
-                              f"{time.perf_counter() - start:.0f} s", "< 600 s"))
+                              f"{time.perf_counter() - start:.0f} s", "", "< 600 s"))
     print("\n".join(lines))
 
 
