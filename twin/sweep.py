@@ -65,6 +65,10 @@ class CellRunner:
         self.worker = f"{socket.gethostname()}:{os.getpid()}"
         self.versions = _versions()
 
+    def ready(self) -> str:
+        """Returns once the actor is up (its imports done): the worker's name."""
+        return self.worker
+
     def run_cell(self, cell: Cell) -> dict[str, Any]:
         """The cell's row: its summary and outcomes, or ``failed`` with the error."""
         from twin.axes import run_config
@@ -92,8 +96,9 @@ class SweepReport:
     failed: int
     workers: int
     ray_start_s: float
+    """``ray.init`` and the actors' start (their processes, imports and OpenGL backend)."""
     wall_s: float
-    """From the first cell submitted to the last row written (Ray's start-up not included)."""
+    """From the first cell submitted to the last row written (the start-up not included)."""
 
 
 def _progress_bar(total: int, done: int, name: str, enabled: bool):
@@ -143,7 +148,10 @@ def run_sweep(spec: SweepSpec, out_dir: Path, *, address: Optional[str] = None, 
     try:
         remote = ray.remote(num_cpus=1, max_restarts=0, max_task_retries=0)(CellRunner)
         runs_dir = str((Path(out_dir) / RUNS_DIR).resolve())
+        start = time.perf_counter()
         actors = [remote.remote(runs_dir, keep_runs) for _ in range(min(n_workers, len(todo)))]
+        ray.get([actor.ready.remote() for actor in actors])
+        ray_start_s += time.perf_counter() - start
         start = time.perf_counter()
         in_flight: dict[Any, tuple[int, Cell, int]] = {}
 

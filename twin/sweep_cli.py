@@ -55,7 +55,7 @@ def _sweep(args: argparse.Namespace) -> int:
     if spec.claims:
         written.append(write_claims(table, spec.claims, out / "claims.md"))
     print(f"{report.cells} cells: {report.ran} run ({report.failed} failed), {report.skipped} already done; "
-          f"{report.wall_s:.1f} s on {report.workers} workers after {report.ray_start_s:.1f} s of Ray start-up")
+          f"{report.wall_s:.1f} s on {report.workers} workers after {report.ray_start_s:.1f} s of Ray's and the workers' start-up")
     print(f"wrote {out / 'results.parquet'}, {out / 'results.csv'}, " + ", ".join(str(p) for p in written[:2])
           + (f", {written[-1]}" if spec.claims else ""))
     return 0
