@@ -38,6 +38,18 @@ def test_a_camera_stall_delivers_no_frame_in_its_span_and_counts_them():
     assert cols["fault_dropped_frames"][after] == 4 and t[after] == pytest.approx(1.5)
 
 
+def test_a_scenario_can_carry_its_faults_and_a_run_s_own_take_their_place():
+    stalled = dataclasses.replace(get_scenario("straight"), faults=FaultConfig(stall_start_s=1.05, stall_duration_s=0.4))
+    cols = run(RunConfig(stalled, camera=STEADY, duration_s=3.05)).columns
+    assert len(cols["t_s"]) == 26 and cols["fault_dropped_frames"].sum() == 4  # as the run option above
+    own = run(RunConfig(stalled, camera=STEADY, duration_s=3.05, faults=FaultConfig(stall_start_s=2.05,
+                                                                                  stall_duration_s=0.2))).columns
+    assert own["fault_dropped_frames"].sum() == 2 and not np.any((own["t_s"] >= 2.05) & (own["t_s"] < 2.25))
+    with pytest.raises(ValueError, match="fault"):
+        RunConfig(dataclasses.replace(stalled, faults=FaultConfig(stall_start_s=9.0, stall_duration_s=0.2)),
+                  duration_s=3.0).run_duration_s
+
+
 def test_dropped_frames_come_at_their_probability_and_bursts_in_runs():
     cols = _run(duration_s=10.05, drop_probability=0.3)
     dropped = cols["fault_dropped_frames"].sum()

@@ -80,13 +80,20 @@ class RunConfig:
     @property
     def run_duration_s(self) -> float:
         duration = check_duration_s(self.scenario.duration_s if self.duration_s is None else self.duration_s)
-        self.faults.check_times(duration)
+        self.run_faults.check_times(duration)
         return duration
+
+    @property
+    def run_faults(self) -> FaultConfig:
+        """The run's faults: its own when it has any, else its scenario's."""
+        if self.faults.active or self.scenario.faults is None:
+            return self.faults
+        return self.scenario.faults
 
     @property
     def telemetry_extra_columns(self) -> tuple[str, ...]:
         """The columns after the controller's: the truth, and the faults' when there are any."""
-        return TRUTH_COLUMNS + (FAULT_COLUMNS if self.faults.active else ())
+        return TRUTH_COLUMNS + (FAULT_COLUMNS if self.run_faults.active else ())
 
 
 @dataclass
@@ -118,9 +125,9 @@ class ClosedLoop:
         self.driver = (PathDriver(scenario.leader_path) if scenario.leader_path is not None
                        else LeaderDriver(TruckSpec.from_physics(self.physics), scenario.leader_start))
         clock_seed, noise_seed, fault_seed = np.random.SeedSequence(config.seed).spawn(3)
-        self.faults = (FaultInjector(config.faults, np.random.default_rng(fault_seed), config.camera.latency_s,
+        self.faults = (FaultInjector(config.run_faults, np.random.default_rng(fault_seed), config.camera.latency_s,
                                      self.physics.numeric("follower/battery_emf_v"))
-                       if config.faults.active else None)
+                       if config.run_faults.active else None)
         self.clock = (LoggedClock(config.frame_times_s) if config.frame_times_s is not None
                       else FrameClock(config.camera.rate_hz, config.camera.jitter_s, np.random.default_rng(clock_seed)))
         self.camera = OnboardCamera(self.physics.model.ptr, config.camera, np.random.default_rng(noise_seed))

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Optional
 from twin.pose import LeaderCommand, Pose2D
 
 if TYPE_CHECKING:
+    from twin.faults import FaultConfig
     from twin.leader_path import LeaderPath
     from twin.world import WorldOptions
 
@@ -56,6 +57,8 @@ class Scenario:
     """A recorded path the truck follows instead of ``segments`` (a re-enacted run's)."""
     start: Optional[Pose2D] = None
     """Where the follower starts; None: behind the leader (``follower_start``)."""
+    faults: Optional[FaultConfig] = None
+    """What goes wrong in this test (``twin.faults``); a run's own faults take its place."""
 
     @property
     def follower_start(self) -> Pose2D:
