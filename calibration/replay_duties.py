@@ -1,8 +1,8 @@
 """Replay a run's duties on the twin, open loop, and hold its yaw rate against the run's frames.
 
 The twin's follower starts at rest when the log's clock reads 0 and gets each logged frame's
-duties at the frame's logged time plus the command latency (``twin.physics.TwinPhysics``'s
-actuator delay), as the car's motors did; the twin's camera renders a frame at every logged
+duties at the frame's logged time plus the command latency (``TwinPhysics.set_command_latency``'s
+queue, exact to the 2 ms step), as the car's motors did; the twin's camera renders a frame at every logged
 time. ``calibration.odometry`` reads the yaw rate from the run's own frames and from the
 twin's, by the same estimator, and the twin's gyro gives its true rate. Nothing closes the
 loop: the twin does not see a truck or steer, it only turns as the duties make it.

@@ -1,6 +1,6 @@
 """The calibration's table: each measurement, its target, the twin after the fit, the error.
 
-The tolerances are the issue's targets (issue 4, item 4): speeds within 2 %, spin rates
+The tolerances are the calibration's targets: speeds within 2 %, spin rates
 within 3 %, below 0.5 cm/s where the car stands still, s_d within 30 %, theta_0 within
 5 deg, alpha_x within 0.01 deg per %, beta_0 within 0.5 deg, the range constant within
 10 %. The balls' share of the image at 1 m has no target there; its row allows the

@@ -1,4 +1,4 @@
-"""The numbers that say how a run went, from its telemetry columns (issue 3, item 7)."""
+"""The numbers that say how a run went, from its telemetry columns."""
 from __future__ import annotations
 
 from typing import Mapping
