@@ -10,6 +10,7 @@ of the gap. The result is a ``twin.leader_path.LeaderPath`` (``leader_path.csv``
 from __future__ import annotations
 
 import math
+from typing import Optional
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
@@ -117,21 +118,49 @@ def _gaps(seen: np.ndarray) -> list[tuple[int, int]]:
     return gaps
 
 
+def _arc_from(start_xy: np.ndarray, start_heading_rad: float, end_xy: np.ndarray) -> tuple[float, float]:
+    """(length m, curvature 1/m) of the one arc that leaves ``start_xy`` at ``start_heading_rad`` and reaches ``end_xy``."""
+    chord = np.asarray(end_xy, float) - np.asarray(start_xy, float)
+    chord_len = float(np.hypot(*chord))
+    half = _wrap_rad(math.atan2(chord[1], chord[0]) - start_heading_rad)
+    if chord_len == 0.0 or abs(half) < 1e-9:
+        return chord_len, 0.0
+    length = chord_len * half / math.sin(half)
+    return length, 2.0 * half / length
+
+
+def _azimuth_deg(camera_x_m: np.ndarray, camera_y_m: np.ndarray, camera_yaw_deg: np.ndarray,
+                 x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+    """Azimuth of floor points from the camera, clockwise of its heading (Eq. 2)."""
+    return wrap_deg(camera_yaw_deg - np.degrees(np.arctan2(y_m - camera_y_m, x_m - camera_x_m)))
+
+
+OUT_OF_VIEW_SEARCH_DEG = 90.0
+"""How far from the two-ends arc's start heading a gap's arc may start to keep an unseen ball out of view."""
+
+
 def reconstruct(t_s: np.ndarray, camera_x_m: np.ndarray, camera_y_m: np.ndarray, camera_yaw_deg: np.ndarray,
-                visible: np.ndarray, range_m: np.ndarray, angle_deg: np.ndarray,
-                ball_ahead_m: float) -> LeaderPath:
+                visible: np.ndarray, range_m: np.ndarray, angle_deg: np.ndarray, ball_ahead_m: float,
+                view_deg: Optional[tuple[float, float]] = None,
+                hidden: Optional[np.ndarray] = None) -> LeaderPath:
     """The truck's path from the follower's camera poses and the logged sightings.
 
     ``ball_ahead_m``: how far the ball sits ahead of the truck's origin along its heading (the
-    model's offset), so that the path is where the truck itself was.
+    model's offset), so that the path is where the truck itself was. With ``view_deg`` (the image's
+    azimuth limits, Eq. 13), a gap whose frames are not ``hidden`` (by the sheet) was the ball out of
+    the view: when the arc through both ends' poses keeps it in view, the arc that starts within
+    ``OUT_OF_VIEW_SEARCH_DEG`` of that one and leaves the fewest unseen frames in view is taken
+    (the nearest such start heading), so the path agrees with what the camera did not see.
     """
     t_s = np.asarray(t_s, float)
+    cam_x, cam_y, cam_yaw = (np.asarray(a, float) for a in (camera_x_m, camera_y_m, camera_yaw_deg))
     seen = np.asarray(visible, bool) & np.isfinite(range_m) & np.isfinite(angle_deg) & (np.asarray(range_m) > 0)
     if seen.sum() < 2:
         raise ValueError(f"the ball is seen in {int(seen.sum())} frame(s); a leader path needs at least 2")
+    hidden = np.zeros(len(t_s), bool) if hidden is None else np.asarray(hidden, bool)
     range_m, angle_deg = np.where(seen, range_m, 1.0), np.where(seen, angle_deg, 0.0)
-    bx, by = sightings(np.asarray(camera_x_m), np.asarray(camera_y_m), np.asarray(camera_yaw_deg), range_m, angle_deg)
-    bearings = np.radians(np.asarray(camera_yaw_deg) - angle_deg)
+    bx, by = sightings(cam_x, cam_y, cam_yaw, range_m, angle_deg)
+    bearings = np.radians(cam_yaw - angle_deg)
     noise = [_sighting_noise(r, b) for r, b in zip(range_m, bearings)]
     states, _ = smooth(t_s, bx, by, seen, noise)
     x, y = states[:, 0].copy(), states[:, 1].copy()
@@ -140,9 +169,22 @@ def reconstruct(t_s: np.ndarray, camera_x_m: np.ndarray, camera_y_m: np.ndarray,
         before, after = first - 1, last + 1
         if before < 0 or after >= len(t_s):
             continue  # an open end: the smoother's constant-velocity run is the only model there
-        length, curvature, start_heading = arc(states[before, :2], heading[before], states[after, :2], heading[after])
+        start_xy, end_xy = states[before, :2], states[after, :2]
         frac = (t_s[first:after] - t_s[before]) / (t_s[after] - t_s[before])
-        gx, gy, gh = _along_arc(states[before, :2], start_heading, curvature, frac * length)
+        _, _, start_heading = arc(start_xy, heading[before], end_xy, heading[after])
+        if view_deg is not None and not hidden[first:after].any():
+            gap = slice(first, after)
+
+            def in_view(h: float) -> int:
+                length, curvature = _arc_from(start_xy, h, end_xy)
+                gx, gy, _ = _along_arc(start_xy, h, curvature, frac * length)
+                az = _azimuth_deg(cam_x[gap], cam_y[gap], cam_yaw[gap], gx, gy)
+                return int(np.sum((az >= view_deg[0]) & (az <= view_deg[1])))
+
+            offsets = np.radians(np.linspace(-OUT_OF_VIEW_SEARCH_DEG, OUT_OF_VIEW_SEARCH_DEG, 181))
+            start_heading += min(offsets, key=lambda d: (in_view(start_heading + d), abs(d)))
+        length, curvature = _arc_from(start_xy, start_heading, end_xy)
+        gx, gy, gh = _along_arc(start_xy, start_heading, curvature, frac * length)
         x[first:after], y[first:after], heading[first:after] = gx, gy, gh
     x -= ball_ahead_m * np.cos(heading)
     y -= ball_ahead_m * np.sin(heading)

@@ -25,7 +25,7 @@ import numpy as np
 
 from calibration.leader_path import reconstruct
 from calibration.log_compare import Comparison, blind_spans, compare_logs
-from calibration.replay_duties import START, drive_logged_duties
+from calibration.replay_duties import START, TwinDrive, drive_logged_duties
 from controller.params import Params, PerceptionParams, load_params, preset
 from controller.runlog import PARAMS_NAME, RecordedRun, load_run
 from controller.tomlfile import load_toml
@@ -120,6 +120,11 @@ def ball_ahead_m(physics: Optional[FollowerPhysics]) -> float:
     return float(twin.ball_position()[0])
 
 
+def image_azimuths_deg(perception: PerceptionParams) -> tuple[float, float]:
+    """The azimuths of the image's left and right edges, Eq. 13: beta_0 and beta_0 + 100 alpha_x."""
+    return perception.beta0_deg, perception.beta0_deg + 100.0 * perception.alpha_x_deg_per_pct
+
+
 EDGE_MARGIN_DEG = 5.0
 """A ball last seen this far inside both image edges did not leave the view: something hid it."""
 
@@ -131,8 +136,7 @@ def obscured_spans(t_s: np.ndarray, visible: np.ndarray, angle_deg: np.ndarray,
     The image spans Eq. 13's azimuths [beta_0, beta_0 + 100 alpha_x]; a ball that vanished within
     ``EDGE_MARGIN_DEG`` of an edge (or before any sighting) left the view, and needs no sheet.
     """
-    left = perception.beta0_deg + EDGE_MARGIN_DEG
-    right = perception.beta0_deg + 100.0 * perception.alpha_x_deg_per_pct - EDGE_MARGIN_DEG
+    left, right = (a + s * EDGE_MARGIN_DEG for a, s in zip(image_azimuths_deg(perception), (1, -1)))
     spans = []
     for span in blind_spans(t_s, visible):
         before = np.flatnonzero(visible & (t_s < span.start_s))
@@ -164,13 +168,16 @@ def _raised_spans(t_s: np.ndarray, raised: np.ndarray) -> tuple[tuple[float, flo
 
 
 def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_name: Optional[str] = None,
-            leader_path_csv: Optional[str] = None, seed: Optional[int] = None) -> tuple[Reenactment, dict]:
-    """The re-enactment of a run folder, and the arrays of how its path was found (for ``leader_path.csv``)."""
+            leader_path_csv: Optional[str] = None, seed: Optional[int] = None
+            ) -> tuple[Reenactment, Optional[TwinDrive]]:
+    """The re-enactment of a run folder, and the open-loop drive through its duties that placed its
+    sightings (None for a twin-made run, whose path is its truth)."""
     run = load_run(run_dir)
     t_s = np.asarray(run.log["t_s"], float)
     if run.n_frames < 2 or not np.all(np.isfinite(t_s)) or t_s[0] < 0 or np.any(np.diff(t_s) <= 0):
         raise ValueError(f"{run.path}: the logged times must be >= 2 finite, increasing values from 0 on")
     summary = _twin_summary(run)
+    drive = None
     params, params_source, physics = _settings(run, params_file, preset_name)
     camera = _camera(summary)
     visible = np.asarray(run.log["visible"], bool)
@@ -184,15 +191,16 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
                                     np.asarray(run.log["duty_right"], float), physics=physics, camera=camera)
         yaw = drive.yaw_deg
         ahead = ball_ahead_m(physics)
+        range_m = np.asarray(run.log.get("range_m", np.full(run.n_frames, np.nan)), float)
+        angle_deg = np.asarray(run.log.get("angle_deg", np.full(run.n_frames, np.nan)), float)
+        sheet = obscured_spans(t_s, visible, angle_deg, params.perception)
         if leader_path_csv is not None:
             path, path_source = read_leader_path(leader_path_csv), "file"
         else:
-            range_m = np.asarray(run.log.get("range_m", np.full(run.n_frames, np.nan)), float)
-            angle_deg = np.asarray(run.log.get("angle_deg", np.full(run.n_frames, np.nan)), float)
-            path = reconstruct(t_s, drive.camera_x_m, drive.camera_y_m, yaw, visible, range_m, angle_deg, ahead)
+            hidden = np.array([any(a <= t < b for a, b in sheet) for t in t_s], bool)
+            path = reconstruct(t_s, drive.camera_x_m, drive.camera_y_m, yaw, visible, range_m, angle_deg, ahead,
+                               view_deg=image_azimuths_deg(params.perception), hidden=hidden)
             path_source = "log"
-        sheet = obscured_spans(t_s, visible, np.asarray(run.log.get("angle_deg", np.zeros(run.n_frames)), float),
-                               params.perception)
     first = path.pose_at(0.0)
     scenario = Scenario(
         name=f"reenact-{run.path.name}", description=f"re-enactment of {run.path}",
@@ -200,7 +208,7 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
         leader_path=path, start=start)
     if seed is None:
         seed = int(summary.get("seed", 0)) if summary is not None else 0
-    return Reenactment(run, scenario, params, params_source, physics, camera, seed, path_source), {"path": path}
+    return Reenactment(run, scenario, params, params_source, physics, camera, seed, path_source), drive
 
 
 def comparison(reenactment: Reenactment, twin_columns: dict[str, np.ndarray]) -> Comparison:

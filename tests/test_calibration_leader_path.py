@@ -61,3 +61,29 @@ def test_a_u_turn_hidden_for_2_s_is_filled_within_2_cm():
     frac = (t_s[~visible] - t_s[t0]) / (t_s[t1] - t_s[t0])
     chord = np.hypot(x[t0] + frac * (x[t1] - x[t0]) - x[~visible], y[t0] + frac * (y[t1] - y[t0]) - y[~visible])
     assert err[~visible].max() < chord.max() / 3
+
+
+
+def test_a_gap_the_camera_did_not_see_is_filled_out_of_its_view():
+    """A truck driving along one ray of the view, 1 deg inside its left edge; the log says it was not
+    seen in the middle: the fill bends out of the view instead of running straight along the ray."""
+    t_s = np.arange(0.0, 4.0, 0.1)
+    s = 1.2 - 0.2 * t_s  # metres along the ray at -27.9 deg (1.3 deg inside the edge at -29.2)
+    ray = math.radians(27.9)
+    x, y = s * math.cos(ray), s * math.sin(ray)
+    n, zeros = len(t_s), np.zeros(len(t_s))
+    gap = (t_s > 1.45) & (t_s < 2.55)
+    visible, range_m, angle_deg = ~gap, s, np.full(n, -27.9)
+    view = (-29.2, 20.3)
+    straight = reconstruct(t_s, zeros, zeros, zeros, visible, range_m, angle_deg, 0.0)
+    bent = reconstruct(t_s, zeros, zeros, zeros, visible, range_m, angle_deg, 0.0, view_deg=view)
+
+    def in_view(path):
+        az = -np.degrees(np.arctan2(path.y_m, path.x_m))
+        return int(np.sum((az[gap] >= view[0]) & (az[gap] <= view[1])))
+
+    assert np.hypot(straight.x_m - x, straight.y_m - y)[gap].max() < 0.01 and in_view(straight) == gap.sum()
+    assert in_view(bent) <= gap.sum() // 3  # most of the unseen frames are out of the view
+    assert bent.x_m[~gap].tolist() == straight.x_m[~gap].tolist()  # the seen part is not touched
+    hidden = reconstruct(t_s, zeros, zeros, zeros, visible, range_m, angle_deg, 0.0, view_deg=view, hidden=gap)
+    assert hidden.x_m.tolist() == straight.x_m.tolist()  # a ball behind the sheet stays where it was going

@@ -41,8 +41,9 @@ def test_the_2019_left_turn_re_enacted_from_its_log(real_runs, tmp_path, capsys)
     summary = json.loads((out / "reenact.json").read_text())
     assert summary["leader_path"] == "log" and summary["sheet_raised_s"] == []  # the truck left the view: no sheet
     assert summary["frames"] == 91 and summary["real_blind_spans"][0][0] == 4.33
-    # measured 2026-12-14: 74.7 % agreement, the twin keeps the truck at the image's edge (see README)
-    assert summary["visibility_agreement"] >= 0.7
+    # measured 2026-12-14: 90.1 % agreement; the twin goes blind 0.9 s late, for 1.35 s (see README)
+    assert summary["visibility_agreement"] >= 0.85
+    assert len(summary["twin_blind_spans"]) == 1 and summary["twin_blind_spans"][0][1] >= 1.0  # and finds it again
     assert summary["rms_duty_left"] <= 0.15 and summary["rms_duty_right"] <= 0.15
     assert abs(summary["twin_final_range_m"] - summary["real_final_range_m"]) < 0.1
     path = (out / "leader_path.csv").read_text().splitlines()
