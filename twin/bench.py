@@ -34,7 +34,7 @@ from twin.run import ClosedLoop, RunConfig, run  # noqa: E402
 from twin.scenarios import get_scenario  # noqa: E402
 from twin.open_loop import measure_motion  # noqa: E402
 from twin.physics import SUPPLY_BLOCK_STEPS, Pose2D, TwinPhysics  # noqa: E402
-from twin.world import build_world  # noqa: E402
+from twin.world import WorldOptions, build_world  # noqa: E402
 
 CIRCLE_HZ = 15.0
 REPEATS = 3
@@ -159,7 +159,7 @@ def start_up_costs_s() -> dict[str, float]:
     """In-process start-up: the GL choice (in-process EGL check, and the previous probe child), the
     first world compile and a cached one, a new renderer and a pooled one."""
     costs = {"egl check": _best_s(gl.egl_works), "egl probe child": _best_s(lambda: gl._probe("egl"), 1)}
-    options = get_scenario("circle").world
+    options = get_scenario("circle").world or WorldOptions()
     costs["compile world"] = _best_s(lambda: TwinPhysics.from_mjcf_model(build_world(options)))
     costs["cached world"] = _best_s(lambda: TwinPhysics.from_world(options))
     physics = TwinPhysics.from_world(options)
