@@ -16,30 +16,10 @@ from typing import Mapping
 
 import numpy as np
 
+from twin.summary import blind_spans
+
 COMPARED = ("visible", "range_m", "angle_deg", "duty_left", "duty_right")
 """The columns compared, each written as ``real_X`` and ``twin_X`` in ``compare.csv``."""
-
-
-@dataclass(frozen=True)
-class BlindSpan:
-    """A run of frames without the ball: from the first such frame's time to the next seen frame's."""
-
-    start_s: float
-    length_s: float
-
-
-def blind_spans(t_s: np.ndarray, visible: np.ndarray) -> list[BlindSpan]:
-    """Every span of frames without the ball; one still open at the end lasts to the last frame."""
-    spans, start = [], None
-    for t, seen in zip(t_s, visible):
-        if not seen and start is None:
-            start = float(t)
-        elif seen and start is not None:
-            spans.append(BlindSpan(start, float(t) - start))
-            start = None
-    if start is not None:
-        spans.append(BlindSpan(start, float(t_s[-1]) - start))
-    return spans
 
 
 @dataclass(frozen=True)
@@ -48,8 +28,9 @@ class Comparison:
 
     table: dict[str, np.ndarray]
     """``t_s`` and ``real_X``/``twin_X`` for each of ``COMPARED``."""
-    real_blind: list[BlindSpan]
-    twin_blind: list[BlindSpan]
+    real_blind: list[tuple[float, float]]
+    """(start, end) of each span without the ball (``twin.summary.blind_spans``)."""
+    twin_blind: list[tuple[float, float]]
 
     @property
     def both_visible(self) -> np.ndarray:
@@ -79,8 +60,8 @@ class Comparison:
             "frames": int(len(self.table["t_s"])),
             "both_visible_frames": int(self.both_visible.sum()),
             "visibility_agreement": self.visibility_agreement,
-            "real_blind_spans": [[s.start_s, s.length_s] for s in self.real_blind],
-            "twin_blind_spans": [[s.start_s, s.length_s] for s in self.twin_blind],
+            "real_blind_spans": [[start, end - start] for start, end in self.real_blind],
+            "twin_blind_spans": [[start, end - start] for start, end in self.twin_blind],
             "rms_range_m": self.rms("range_m"),
             "rms_angle_deg": self.rms("angle_deg"),
             "rms_duty_left": self.rms("duty_left"),

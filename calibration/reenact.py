@@ -24,7 +24,7 @@ from typing import Optional
 import numpy as np
 
 from calibration.leader_path import reconstruct
-from calibration.log_compare import Comparison, blind_spans, compare_logs
+from calibration.log_compare import Comparison, compare_logs
 from calibration.replay_duties import START, TwinDrive, drive_logged_duties
 from controller.params import Params, PerceptionParams, load_params, preset
 from controller.runlog import PARAMS_NAME, RecordedRun, load_run
@@ -35,6 +35,7 @@ from twin.physics import Pose2D, TwinPhysics
 from twin.physics_params import TABLE as TWIN_TABLE, FollowerPhysics, load_physics
 from twin.run import RunConfig, RunResult, run, run_and_write
 from twin.scenarios import Scenario, get_scenario
+from twin.summary import blind_spans
 from twin.world import WorldOptions
 
 RUNS2019_PHYSICS = Path(__file__).with_name("twin_runs2019.toml")
@@ -138,11 +139,10 @@ def obscured_spans(t_s: np.ndarray, visible: np.ndarray, angle_deg: np.ndarray,
     """
     left, right = (a + s * EDGE_MARGIN_DEG for a, s in zip(image_azimuths_deg(perception), (1, -1)))
     spans = []
-    for span in blind_spans(t_s, visible):
-        before = np.flatnonzero(visible & (t_s < span.start_s))
+    for start, end in blind_spans(t_s, visible):
+        before = np.flatnonzero(visible & (t_s < start))
         if len(before) and left <= angle_deg[before[-1]] <= right:
-            end = span.start_s + span.length_s
-            spans.append((span.start_s, end if end > span.start_s else math.nextafter(end, math.inf)))
+            spans.append((start, end if end > start else math.nextafter(end, math.inf)))
     return tuple(spans)
 
 
@@ -243,9 +243,8 @@ def summary(reenactment: Reenactment, compared: Comparison) -> dict:
         "leader_path": reenactment.path_source,
         "sheet_raised_s": [list(span) for span in reenactment.scenario.sheet_raised_s],
         **numbers,
-        "first_blind_start_difference_s": (twin_blind[0].start_s - real_blind[0].start_s
-                                           if real_blind and twin_blind else None),
-        "first_blind_length_difference_s": (twin_blind[0].length_s - real_blind[0].length_s
+        "first_blind_start_difference_s": (twin_blind[0][0] - real_blind[0][0] if real_blind and twin_blind else None),
+        "first_blind_length_difference_s": ((twin_blind[0][1] - twin_blind[0][0]) - (real_blind[0][1] - real_blind[0][0])
                                             if real_blind and twin_blind else None),
     }
 

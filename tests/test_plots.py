@@ -2,7 +2,8 @@
 import numpy as np
 from matplotlib.container import ErrorbarContainer
 
-from twin.plots import blind_spans, fig5_figure, range_angle_figure
+from twin.plots import fig5_figure, range_angle_figure
+from twin.summary import blind_spans
 
 
 def _cols(n=50, with_truth=True):

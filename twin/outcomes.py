@@ -13,7 +13,7 @@ from typing import Mapping
 
 import numpy as np
 
-from twin.summary import LOST_WINDOW_S
+from twin.summary import LOST_WINDOW_S, blind_spans
 
 BUMP_DISTANCE_M = 0.125 + 0.075
 """models/follower/follower.xml: the bumper reaches 12.5 cm ahead of the chassis centre;
@@ -26,21 +26,13 @@ def outcomes(cols: Mapping[str, np.ndarray]) -> dict[str, float | bool]:
     t, visible = cols["t_s"], cols["visible"].astype(bool)
     intervals = np.diff(t, append=t[-1])
     blind_s = float(intervals[~visible].sum())
-    first_found_after = None
-    start = None
-    for i, seen in enumerate(visible):
-        if not seen and start is None:
-            start = t[i]
-        elif seen and start is not None:
-            if t[i] - start >= LOST_WINDOW_S:
-                first_found_after = i
-                break
-            start = None
-    lost_once = first_found_after is not None or (start is not None and t[-1] - start >= LOST_WINDOW_S)
+    long_spells = [end - start >= LOST_WINDOW_S for start, end in blind_spans(t, visible)]
+    found_again = any(long_spells[:-1] if not visible[-1] else long_spells)  # a spell still open is not found
+    lost_once = any(long_spells)
     distance = np.hypot(cols["follower_x_m"] - cols["leader_x_m"], cols["follower_y_m"] - cols["leader_y_m"])
     return {
         "lost_once": bool(lost_once),
-        "found_again": first_found_after is not None,
+        "found_again": found_again,
         "bumped": bool(distance.min() < BUMP_DISTANCE_M),
         "min_distance_m": float(distance.min()),
         "blind_s": blind_s,

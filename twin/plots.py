@@ -15,28 +15,11 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from twin.faults import draw_faults
+from twin.summary import blind_spans
 
 Columns = Mapping[str, np.ndarray]
 
 BLIND_COLOR = "0.85"
-
-
-def blind_spans(t_s: np.ndarray, visible: np.ndarray) -> list[tuple[float, float]]:
-    """(start, end) times of each run of frames without the ball; a span ends at the next frame."""
-    spans = []
-    n = len(t_s)
-    i = 0
-    while i < n:
-        if visible[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < n and not visible[j + 1]:
-            j += 1
-        end = t_s[j + 1] if j + 1 < n else t_s[j]
-        spans.append((float(t_s[i]), float(end)))
-        i = j + 1
-    return spans
 
 
 def _panel(ax: Axes, cols: Columns, raw: str, kf: str, sigma: str, truth: str,

@@ -13,17 +13,24 @@ def _rms(values: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(values)))) if len(values) else float("nan")
 
 
-def longest_blind_s(t_s: np.ndarray, visible: np.ndarray) -> float:
-    """Longest time without the ball: from a frame that misses it to the next that sees it (or the end)."""
-    longest, start = 0.0, None
+def blind_spans(t_s: np.ndarray, visible: np.ndarray) -> list[tuple[float, float]]:
+    """(start, end) of each run of frames without the ball: from its first frame to the next frame
+    that sees it (to the last frame for a run still open at the end)."""
+    spans, start = [], None
     for t, seen in zip(t_s, visible):
         if not seen and start is None:
-            start = t
+            start = float(t)
         elif seen and start is not None:
-            longest, start = max(longest, t - start), None
+            spans.append((start, float(t)))
+            start = None
     if start is not None:
-        longest = max(longest, t_s[-1] - start)
-    return float(longest)
+        spans.append((start, float(t_s[-1])))
+    return spans
+
+
+def longest_blind_s(t_s: np.ndarray, visible: np.ndarray) -> float:
+    """Longest time without the ball: from a frame that misses it to the next that sees it (or the end)."""
+    return max((end - start for start, end in blind_spans(t_s, visible)), default=0.0)
 
 
 def summarize(cols: Mapping[str, np.ndarray], desired_range_m: float) -> dict[str, float | bool]:
