@@ -33,7 +33,7 @@ from twin.camera import CameraConfig
 from twin.leader_path import LeaderPath, read_leader_path
 from twin.physics import Pose2D, TwinPhysics
 from twin.physics_params import TABLE as TWIN_TABLE, FollowerPhysics, load_physics
-from twin.run import RunConfig, RunResult, run, run_and_write
+from twin.run import RunConfig, RunResult, json_ready, run, run_and_write
 from twin.scenarios import Scenario, get_scenario
 from twin.summary import blind_spans
 from twin.world import WorldOptions
@@ -267,21 +267,11 @@ def reenact(run_dir: str | Path, out_dir: str | Path, *, params_file: Optional[s
         compared.write_csv(folder.part(out_dir / "compare.csv"))
         save_figure(compare_figure(compared, reenactment.run.path.name), folder.part(out_dir / "compare.png"))
         (folder.part(out_dir / "reenact.json")).write_text(
-            json.dumps(_json_ready(summary(reenactment, compared)), indent=2) + "\n", encoding="utf-8")
+            json.dumps(json_ready(summary(reenactment, compared)), indent=2) + "\n", encoding="utf-8")
         if video:
             write_video(reenactment, result, compared, folder.part(out_dir / "reenact.mp4"))
         folder.commit()
     return reenactment, compared
-
-
-def _json_ready(value):
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _json_ready(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_ready(v) for v in value]
-    return value
 
 
 def compare_figure(compared: Comparison, title: str):

@@ -187,7 +187,8 @@ class ClosedLoop:
         self.camera.close()
 
 
-def _json_ready(summary: dict) -> dict:
+def json_ready(summary: dict) -> dict:
+    """``summary`` with its non-finite floats as None (JSON has no nan or inf)."""
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in summary.items()}
 
 
@@ -338,7 +339,7 @@ def _simulate(config: RunConfig, folder: Optional[RunFolder], progress: bool) ->
         summary = _summary(config, columns, wall_s)
         camera, masks = frames.arrays() if frames is not None else (None, None)
         if out_dir is not None:
-            folder.part(out_dir / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2) + "\n")
+            folder.part(out_dir / "summary.json").write_text(json.dumps(json_ready(summary), indent=2) + "\n")
             folder.part(out_dir / "params.toml").write_text(run_params_text(config), encoding="utf-8")
             if camera is not None:
                 write_frames(folder.part(out_dir / NPZ_NAME), camera, columns["frame"], masks, compressed=True)
