@@ -16,6 +16,7 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 
 from twin.leader_path import LeaderPath, wrap_deg
+from twin.summary import blind_runs
 
 SPEED_NOISE_MPS2 = 0.5
 """Process noise of the smoother: the truck's acceleration, m/s^2 per sqrt(s) (it starts and turns in ~0.3 s)."""
@@ -104,20 +105,6 @@ def _along_arc(start_xy: np.ndarray, heading_rad: float, curvature: float,
     return x, y, headings
 
 
-def _gaps(seen: np.ndarray) -> list[tuple[int, int]]:
-    """(first, last) frame index of each run of frames not seen."""
-    gaps, start = [], None
-    for i, s in enumerate(seen):
-        if not s and start is None:
-            start = i
-        elif s and start is not None:
-            gaps.append((start, i - 1))
-            start = None
-    if start is not None:
-        gaps.append((start, len(seen) - 1))
-    return gaps
-
-
 def _arc_from(start_xy: np.ndarray, start_heading_rad: float, end_xy: np.ndarray) -> tuple[float, float]:
     """(length m, curvature 1/m) of the one arc that leaves ``start_xy`` at ``start_heading_rad`` and reaches ``end_xy``."""
     chord = np.asarray(end_xy, float) - np.asarray(start_xy, float)
@@ -165,7 +152,7 @@ def reconstruct(t_s: np.ndarray, camera_x_m: np.ndarray, camera_y_m: np.ndarray,
     states, _ = smooth(t_s, bx, by, seen, noise)
     x, y = states[:, 0].copy(), states[:, 1].copy()
     heading = np.arctan2(states[:, 3], states[:, 2])
-    for first, last in _gaps(seen):
+    for first, last in blind_runs(seen):
         before, after = first - 1, last + 1
         if before < 0 or after >= len(t_s):
             continue  # an open end: the smoother's constant-velocity run is the only model there

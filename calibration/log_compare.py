@@ -16,6 +16,7 @@ from typing import Mapping
 
 import numpy as np
 
+from controller.telemetry import format_value
 from twin.summary import blind_spans
 
 COMPARED = ("visible", "range_m", "angle_deg", "duty_left", "duty_right")
@@ -77,7 +78,7 @@ class Comparison:
             writer = csv.writer(f)
             writer.writerow(names)
             for row in zip(*(self.table[n] for n in names)):
-                writer.writerow([int(v) if isinstance(v, (bool, np.bool_)) else repr(float(v)) for v in row])
+                writer.writerow([format_value(v) for v in row])
 
 
 def compare_logs(real: Mapping[str, np.ndarray], twin: Mapping[str, np.ndarray],

@@ -17,7 +17,7 @@ from controller.motion import rates
 from controller.params import SteeringParams
 from controller.steering import steer
 from twin.physics_params import FollowerPhysics
-from twin.open_loop import Motion, measure_motion
+from twin.open_loop import STILL_MPS, Motion, measure_motion
 from twin.physics import TwinPhysics
 from twin.world import WorldOptions
 
@@ -89,7 +89,7 @@ def fit_speed_decay(speed_full_mps: float, rows: np.ndarray) -> float:
     return float(least_squares(residuals, [1.0], bounds=([0.0], [50.0])).x[0])
 
 
-def start_duty(floor: TwinFloor, low: float, high: float, *, moving_mps: float = 0.005,
+def start_duty(floor: TwinFloor, low: float, high: float, *, moving_mps: float = STILL_MPS,
                tolerance: float = 0.0025) -> float:
     """The lowest duty (both sides) at which the twin moves off from rest (Eq. 8's dead band), by bisection."""
     if floor.drive(high, high).speed_mps < moving_mps:

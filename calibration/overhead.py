@@ -119,7 +119,10 @@ def calibration_from_dict(data: dict[str, Any]) -> RunCalibration:
         raise ValueError(f"missing key {err}") from None
     if not (100 < camera.focal_px < 10000 and 0.02 < camera.height_m < 3 and -60 < camera.pitch_deg < 60):
         raise ValueError(f"camera out of range: {camera}")
-    still_until_s = float(data.get("alignment", {}).get("still_until_s", 1.0))
+    alignment = data.get("alignment", {})
+    if not isinstance(alignment, dict):
+        raise ValueError(f"alignment: expected a table, got {alignment!r}"[:120])
+    still_until_s = float(alignment.get("still_until_s", 1.0))
     return RunCalibration(name=str(data.get("name", "")), camera=camera, floor_polygon_px=polygon,
                           ball_start_px=(float(ball[0]), float(ball[1])),
                           ball_start_diameter_px=float(labels["ball_start_diameter_px"]),

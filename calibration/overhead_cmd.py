@@ -45,12 +45,16 @@ def plot_tracks(path: Path, tracks: np.ndarray, title: str) -> Path:
 def _print_alignment(log: Path, tracks: np.ndarray, calibration: overhead.RunCalibration) -> None:
     """The offset of video time over the log's ``time_s``: the follower's start, then the range match."""
     from calibration import overhead
+    from controller.runlog import project_columns
     from controller.telemetry import read_telemetry
 
-    columns = read_telemetry(log)
+    columns, _ = project_columns(read_telemetry(log))
+    missing = [name for name in ("t_s", "range_m") if name not in columns]
+    if missing:
+        raise ValueError(f"{log}: no column {missing[0]!r} (the 2019 car's log or this project's telemetry.csv)")
     range_m = np.where(columns["range_m"] > 0, columns["range_m"], np.nan)  # inf or 0: not seen
     start_s = overhead.start_of_motion_s(tracks[:, 0], tracks[:, 4], tracks[:, 5], calibration.still_until_s)
-    match = overhead.align_by_range(tracks, columns["time_s"], range_m, start_s)
+    match = overhead.align_by_range(tracks, columns["t_s"], range_m, start_s)
     print(f"the follower starts moving at video {start_s:.2f} s (the log starts with it, at full throttle)")
     print(f"video t = log time_s + {match.offset_s:.2f} s (offsets within 10 % of the best: a {match.spread_s:.2f} s "
           f"span); follower-to-ball distance minus logged range: mean {100 * match.bias_m:+.1f} cm, "

@@ -188,7 +188,8 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
         sheet = _raised_spans(t_s, np.asarray(run.log["sheet_raised"], bool)) if "sheet_raised" in run.log else ()
     else:
         drive = drive_logged_duties(t_s, np.asarray(run.log["duty_left"], float),
-                                    np.asarray(run.log["duty_right"], float), physics=physics, camera=camera)
+                                    np.asarray(run.log["duty_right"], float), physics=physics, camera=camera,
+                                    render=False)
         yaw = drive.yaw_deg
         ahead = ball_ahead_m(physics)
         range_m = np.asarray(run.log.get("range_m", np.full(run.n_frames, np.nan)), float)

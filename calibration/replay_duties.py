@@ -48,7 +48,7 @@ class TwinDrive:
     """The twin's follower under the logged duties: one entry per logged frame."""
 
     frames: np.ndarray
-    """(N, H, W, 3) uint8 frames of the twin's onboard camera at the logged times."""
+    """(N, H, W, 3) uint8 frames of the twin's onboard camera at the logged times (none without ``render``)."""
     yaw_deg: np.ndarray
     """True heading, unwrapped, counter-clockwise positive."""
     gyro_dps: np.ndarray
@@ -64,10 +64,11 @@ class TwinDrive:
 
 def drive_logged_duties(t_s: np.ndarray, duty_left: np.ndarray, duty_right: np.ndarray, *,
                         physics: Optional[FollowerPhysics] = None, camera: CameraConfig = CameraConfig(),
-                        start: Pose2D = START, seed: int = 0) -> TwinDrive:
+                        start: Pose2D = START, seed: int = 0, render: bool = True) -> TwinDrive:
     """Drive the twin from rest at t = 0 with each frame's duties from its time plus ``camera.latency_s``.
 
-    ``t_s`` must start at or after 0 and never go back.
+    ``t_s`` must start at or after 0 and never go back. Without ``render`` the frames are left out
+    (an empty array): the poses alone are wanted.
     """
     t_s = np.asarray(t_s, dtype=float)
     if len(t_s) == 0:
@@ -82,10 +83,10 @@ def drive_logged_duties(t_s: np.ndarray, duty_left: np.ndarray, duty_right: np.n
     twin.place_leader(PARKED_TRUCK)
     twin.place_follower(start)
     twin.set_command_latency(camera.latency_s)
-    onboard = OnboardCamera(twin.model.ptr, camera, np.random.default_rng(seed))
+    onboard = OnboardCamera(twin.model.ptr, camera, np.random.default_rng(seed)) if render else None
     timestep_s = float(twin.model.opt.timestep)
     n = len(t_s)
-    frames = np.empty((n, camera.height_px, camera.width_px, 3), np.uint8)
+    frames = np.empty((n if render else 0, camera.height_px, camera.width_px, 3), np.uint8)
     yaw, gyro, x, y, camera_x, camera_y = (np.empty(n) for _ in range(6))
     bumped = np.zeros(n, dtype=bool)
     step, previous_s = 0, 0.0
@@ -95,7 +96,8 @@ def drive_logged_duties(t_s: np.ndarray, duty_left: np.ndarray, duty_right: np.n
             twin.advance(target - step)
             step = target
             twin.sync_kinematics()
-            frames[i] = onboard.capture(twin.data.ptr, t - previous_s)
+            if onboard is not None:
+                frames[i] = onboard.capture(twin.data.ptr, t - previous_s)
             pose = twin.follower_pose()
             yaw[i], x[i], y[i] = pose.yaw_deg, pose.x_m, pose.y_m
             camera_x[i], camera_y[i] = twin.camera_position()[:2]
@@ -104,7 +106,8 @@ def drive_logged_duties(t_s: np.ndarray, duty_left: np.ndarray, duty_right: np.n
             twin.set_duties(*duties[i])
             previous_s = t
     finally:
-        onboard.close()
+        if onboard is not None:
+            onboard.close()
     return TwinDrive(frames, np.rad2deg(np.unwrap(np.deg2rad(yaw))), gyro, x, y, camera_x, camera_y, bumped)
 
 

@@ -18,10 +18,10 @@ from calibration.controller_fit import TwinMotion
 from calibration.measurements import Measurements
 from calibration.physics_fit import Observation
 from calibration.twin_camera import TwinCamera
+from twin.open_loop import STILL_MPS
 
 SPEED_REL = 0.02
 SPIN_REL = 0.03
-STILL_MPS = 0.005
 SPEED_DECAY_REL = 0.30
 THETA0_DEG = 5.0
 ALPHA_X_DEG_PER_PCT = 0.01

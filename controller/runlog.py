@@ -277,6 +277,15 @@ class RecordedRun:
         return not bool(np.all(np.isfinite(np.asarray(self.log["range_m"], float)[blind])))
 
 
+def project_columns(columns: dict[str, np.ndarray]) -> tuple[dict[str, np.ndarray], bool]:
+    """A telemetry CSV's columns in this project's names (``LOG2019_COLUMNS`` for the 2019 car's log),
+    and whether it was the 2019 log."""
+    is_2019 = "time_s" in columns and "leader_visible" in columns
+    if not is_2019:
+        return columns, False
+    return {ours: columns[theirs] for theirs, ours in LOG2019_COLUMNS.items() if theirs in columns}, True
+
+
 def load_run(run_dir: str | Path) -> RecordedRun:
     """Read a run folder's telemetry and check its frames; raises ``ValueError`` with the reason."""
     path = Path(run_dir)
@@ -284,10 +293,7 @@ def load_run(run_dir: str | Path) -> RecordedRun:
     csv_path = path / CSV_NAME
     if not csv_path.is_file():
         raise ValueError(f"{path}: no {CSV_NAME} (a run folder holds {NPZ_NAME} and {CSV_NAME})")
-    columns = read_telemetry(csv_path)
-    is_2019 = "time_s" in columns and "leader_visible" in columns
-    log = ({ours: columns[theirs] for theirs, ours in LOG2019_COLUMNS.items() if theirs in columns}
-           if is_2019 else columns)
+    log, is_2019 = project_columns(read_telemetry(csv_path))
     for needed in ("t_s", "visible", "duty_left", "duty_right"):
         if needed not in log:
             raise ValueError(f"{csv_path}: missing column {needed!r}")

@@ -5,7 +5,7 @@ import cv2
 import numpy as np
 import pytest
 
-from calibration.cli import DRIVE_STARTS
+from twin.drive_cli import DRIVE_STARTS
 from calibration.odometry import CameraGeometry, OdometryConfig, estimate_yaw
 from calibration.replay_duties import drive_logged_duties
 from controller.params import PerceptionParams

@@ -55,8 +55,10 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     _add_run_options(report)
     report.set_defaults(handler=_report)
     subparsers.add_parser("list", help="list the scenarios").set_defaults(handler=_list, needs_mujoco=False)
-    from twin.sweep_cli import add_command as add_sweep  # twin sweep (imports nothing heavy either)
+    from twin.drive_cli import add_drive  # twin drive and twin sweep import nothing heavy either
+    from twin.sweep_cli import add_command as add_sweep
 
+    add_drive(subparsers)
     add_sweep(subparsers)
 
 

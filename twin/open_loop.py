@@ -9,6 +9,10 @@ import numpy as np
 from twin.physics import Pose2D, TwinPhysics
 from twin.pose import ORIGIN
 
+STILL_MPS, STILL_DPS = 0.005, 0.5
+"""Slower than this, in speed and in yaw rate, a car stands still (Section III's "no motion" below the
+dead band, as ``twin drive`` and the calibration judge it)."""
+
 
 @dataclass(frozen=True)
 class Motion:

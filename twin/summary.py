@@ -13,19 +13,25 @@ def _rms(values: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(values)))) if len(values) else float("nan")
 
 
+def blind_runs(visible: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) frame index of each run of frames without the ball."""
+    runs, first = [], None
+    for i, seen in enumerate(visible):
+        if not seen and first is None:
+            first = i
+        elif seen and first is not None:
+            runs.append((first, i - 1))
+            first = None
+    if first is not None:
+        runs.append((first, len(visible) - 1))
+    return runs
+
+
 def blind_spans(t_s: np.ndarray, visible: np.ndarray) -> list[tuple[float, float]]:
     """(start, end) of each run of frames without the ball: from its first frame to the next frame
     that sees it (to the last frame for a run still open at the end)."""
-    spans, start = [], None
-    for t, seen in zip(t_s, visible):
-        if not seen and start is None:
-            start = float(t)
-        elif seen and start is not None:
-            spans.append((start, float(t)))
-            start = None
-    if start is not None:
-        spans.append((start, float(t_s[-1])))
-    return spans
+    n = len(t_s)
+    return [(float(t_s[first]), float(t_s[min(last + 1, n - 1)])) for first, last in blind_runs(visible)]
 
 
 def longest_blind_s(t_s: np.ndarray, visible: np.ndarray) -> float:
