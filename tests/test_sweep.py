@@ -80,7 +80,8 @@ def test_a_two_worker_sweep_records_every_cell_and_the_failed_one_with_its_error
     failed = [r for r in rows if r["status"] == "failed"]
     assert [r["test"] for r in failed] == ["too-short"] * 2
     assert all("shorter than the first frame interval" in r["error"] for r in failed)
-    assert all((swept / "runs" / r["key"]).is_dir() for r in failed)  # kept for a look
+    assert all("shorter than the first frame interval" in (swept / "runs" / r["key"] / "error.txt").read_text()
+               for r in failed)  # kept for a look, with the traceback
     ok = [r for r in rows if r["status"] == "ok"]
     assert len({r["worker"] for r in rows}) == 3  # both actors ran cells, one of them restarted
     retried = [r for r in rows if r["attempts"] == 2]

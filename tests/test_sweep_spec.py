@@ -124,3 +124,8 @@ def test_the_shipped_fig5_spec_has_five_tests_of_50_seeds_and_three_claims():
     spec = load_spec(REPO / "sweeps" / "fig5_claims.toml")
     assert len(spec.cells) == 250 and len({c.test for c in spec.cells}) == 5
     assert len(spec.claims["claim"]) == 3
+
+
+def test_a_cell_s_run_records_its_preset_as_twin_run_does():
+    config = run_config({"scenario": "straight", "preset": "flown2019", "kalman": False, "seed": 2, "duration_s": 1.0})
+    assert config.preset_name == "flown2019" and not config.params.tracker.enabled and config.seed == 2

@@ -107,7 +107,8 @@ def run_config(cell: Mapping[str, Any]) -> RunConfig:
     if isinstance(values["seed"], bool) or not isinstance(values["seed"], int) or values["seed"] < 0:
         raise ValueError(f"seed: expected a whole number >= 0, got {values['seed']!r}")
     config = RunConfig(get_scenario(values["scenario"]), params, seed=values["seed"],
-                       duration_s=None if values["duration_s"] is None else float(values["duration_s"]))
+                       duration_s=None if values["duration_s"] is None else float(values["duration_s"]),
+                       preset_name=values["preset"])
     config = apply_axes(config, {k: v for k, v in cell.items() if k not in RUN_AXES})
     config.run_duration_s  # noqa: B018  (checks the duration and the faults' times)
     return config

@@ -25,10 +25,12 @@ from typing import TYPE_CHECKING, Callable, Mapping
 
 import numpy as np
 
-from twin.physics import MAX_LATENCY_S, TwinPhysics
+from twin.pose import MAX_LATENCY_S
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
+
+    from twin.physics import TwinPhysics
 
 SIDES = ("left", "right")
 FAULT_COLUMNS = ("fault_dropped_frames", "fault_latency_s", "fault_duty_factor_left",

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
-from twin.pose import Pose2D
+from twin.pose import MAX_LATENCY_S, Pose2D
 from twin.supply import DriveState, Supply, terminal_volts
 from twin.world import WorldOptions, build_world
 
@@ -233,8 +233,6 @@ class TwinPhysics(mjcf.Physics):
 WORLD_CACHE_SIZE = 8
 """Compiled worlds ``TwinPhysics.from_world`` keeps in one process."""
 _WORLDS: dict[tuple[type, WorldOptions], TwinPhysics] = {}
-MAX_LATENCY_S = 1.0
-"""Longest command latency ``set_command_latency`` accepts."""
 SUPPLY_BLOCK_STEPS = 5
 """Default steps between solves of the supply (``TwinPhysics.advance``)."""
 

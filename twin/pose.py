@@ -18,6 +18,9 @@ class Pose2D(NamedTuple):
     yaw_deg: float
 
 
+MAX_LATENCY_S = 1.0
+"""Longest command latency ``TwinPhysics.set_command_latency`` accepts (a plain value: ``twin.faults`` checks it too)."""
+
 ORIGIN = Pose2D(0.0, 0.0, 0.0)
 """Where ``measure_motion`` starts by default: 1.9 m of floor ahead before the sofa."""
 

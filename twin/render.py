@@ -135,7 +135,7 @@ def render_video(run: RunFrames, path: str | Path, *, overhead_factor: int = 1, 
     check_overhead_factor(overhead_factor)
     cols = run.columns
     n = len(cols["t_s"])
-    physics = TwinPhysics.from_world(WorldOptions(ball=run.ball))
+    physics = TwinPhysics.from_world(WorldOptions(ball=run.ball), own_model=True)  # the overhead fovy below
     overhead = OverheadCamera(physics)
     rates = frame_rates_hz(cols["t_s"])
     bar = None

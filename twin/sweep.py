@@ -18,6 +18,7 @@ import shutil
 import socket
 import sys
 import time
+import traceback
 from collections import deque
 from dataclasses import dataclass
 from importlib import metadata
@@ -30,6 +31,8 @@ from twin.sweep_spec import Cell, SweepSpec
 MAX_ATTEMPTS = 2
 """Runs of a cell whose worker dies before it is recorded as failed."""
 RUNS_DIR = "runs"
+ERROR_NAME = "error.txt"
+"""A failed cell's traceback, in its ``runs/KEY/`` folder."""
 
 
 def _versions() -> dict[str, str]:
@@ -80,8 +83,10 @@ class CellRunner:
             result = self._run(run_config(cell.axes), out_dir)
             numbers = {**result.summary, **outcomes(result.columns)}
             row.update(status="ok", **{k: numbers.get(k) for k in SUMMARY_COLUMNS})
-        except Exception as err:  # recorded in the row; the folder stays for a look
+        except Exception as err:  # recorded in the row; the folder keeps the whole traceback for a look
             row.update(status="failed", error=_first_line(err))
+            out_dir.mkdir(parents=True, exist_ok=True)
+            (out_dir / ERROR_NAME).write_text(traceback.format_exc(), encoding="utf-8")
             return row
         if not self.keep_runs:
             shutil.rmtree(out_dir, ignore_errors=True)
