@@ -133,6 +133,7 @@ class ClosedLoop:
         self.camera = OnboardCamera(self.physics.model.ptr, config.camera, np.random.default_rng(noise_seed))
         self.follower = Follower(config.params, keep_mask=config.save_frames)
         self.timestep_s = float(self.physics.model.opt.timestep)
+        self.duration_s = config.run_duration_s
         self.step_index = 0
         self.t_prev_s = 0.0
 
@@ -157,7 +158,7 @@ class ClosedLoop:
         """The capture time of the next frame the camera delivers."""
         if self.faults is None:
             return self.clock.next_s()
-        return self.faults.next_capture_s(self.clock.next_s, self.config.run_duration_s)
+        return self.faults.next_capture_s(self.clock.next_s, self.duration_s)
 
     def frame(self, t_capture_s: float) -> tuple[Command, dict, np.ndarray]:
         """Run to ``t_capture_s`` and close the loop once: (command, truth, frame)."""
