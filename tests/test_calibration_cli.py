@@ -1,5 +1,4 @@
 """calibration/cli.py: `twin calibrate`, `twin camera-fit` and `twin motion-fit`."""
-import argparse
 import json
 
 import pytest
@@ -10,18 +9,11 @@ from calibration.measurements import DEFAULT_MEASUREMENTS
 from calibration.twin_camera import BallRenders
 from controller.params import load_params, preset
 from twin.physics_params import load_physics, model_physics
+from tests.cli_support import printed_value, run_command
 
 
 def _run(*argv: str) -> int:
-    parser = argparse.ArgumentParser(prog="twin")
-    add_commands(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(list(argv))
-    return args.handler(args)
-
-
-def _value(out: str, label: str) -> float:
-    line = next(line for line in out.splitlines() if line.strip().startswith(label))
-    return float(line.split()[len(label.split())])
+    return run_command(add_commands, *argv)
 
 
 def test_calibrate_a_users_slower_car(tmp_path, capsys):
@@ -89,7 +81,7 @@ def test_camera_fit_from_a_folder_writes_the_constants(tmp_path, capsys):
     assert _run("camera-fit", str(folder), "--out", str(out)) == 0
     printed = capsys.readouterr().out
     params = load_params(out)
-    assert _value(printed, "alpha_x_deg_per_pct =") == pytest.approx(params.perception.alpha_x_deg_per_pct, abs=1e-5)
+    assert printed_value(printed, "alpha_x_deg_per_pct =") == pytest.approx(params.perception.alpha_x_deg_per_pct, abs=1e-5)
     assert params.perception.alpha_x_deg_per_pct == pytest.approx(0.495, abs=0.015)
     assert params.perception.beta0_deg == pytest.approx(-29.2, abs=0.75)
     assert load_physics(out) == model_physics()
@@ -104,7 +96,7 @@ def test_motion_fit_from_logged_runs(tmp_path, capsys):
     assert _run("motion-fit", str(tmp_path / "circle" / "telemetry.csv"), "--out", str(out)) == 0
     printed = capsys.readouterr().out
     params = load_params(out)
-    assert _value(printed, "speed_full_mps    (s_R)     =") == pytest.approx(params.motion.speed_full_mps, abs=1e-4)
+    assert printed_value(printed, "speed_full_mps    (s_R)     =") == pytest.approx(params.motion.speed_full_mps, abs=1e-4)
     assert "frames above the dead band" in printed
     with pytest.raises(OSError):
         _run("motion-fit", str(tmp_path / "missing.csv"))

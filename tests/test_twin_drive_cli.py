@@ -1,32 +1,23 @@
 """twin/drive_cli.py: `twin drive` prints what measure_motion measures, from a start clear of the room."""
-import argparse
-
 import pytest
 
 from twin.drive_cli import DRIVE_STARTS, add_drive
 from twin.open_loop import ORIGIN, measure_motion
 from twin.physics import TwinPhysics
+from tests.cli_support import printed_value, run_command
 
 
 def _run(*argv: str) -> int:
-    parser = argparse.ArgumentParser(prog="twin")
-    add_drive(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(list(argv))
-    return args.handler(args)
-
-
-def _value(out: str, label: str) -> float:
-    line = next(line for line in out.splitlines() if line.strip().startswith(label))
-    return float(line.split()[len(label.split())])
+    return run_command(add_drive, *argv)
 
 
 def test_drive_prints_the_steady_motion(capsys):
     assert _run("drive", "--duty-left", "0.8", "--duty-right", "1.0", "--duration", "3.5") == 0
     out = capsys.readouterr().out
     motion = measure_motion(TwinPhysics.from_world(), 0.8, 1.0, start=DRIVE_STARTS[0])
-    assert _value(out, "forward speed") == pytest.approx(motion.speed_mps, abs=0.001)
-    assert _value(out, "yaw rate") == pytest.approx(motion.yaw_rate_dps, abs=0.1)
-    assert _value(out, "turn radius") == pytest.approx(motion.turn_radius_m, rel=0.01)
+    assert printed_value(out, "forward speed") == pytest.approx(motion.speed_mps, abs=0.001)
+    assert printed_value(out, "yaw rate") == pytest.approx(motion.yaw_rate_dps, abs=0.1)
+    assert printed_value(out, "turn radius") == pytest.approx(motion.turn_radius_m, rel=0.01)
     assert "to the left" in out and "V out of the L293D" in out
 
 
@@ -37,23 +28,23 @@ def test_drive_measures_a_spin_from_the_rooms_middle(capsys):
     out = capsys.readouterr().out
     motion = measure_motion(TwinPhysics.from_world(), 0.0, 1.0, measure_s=2.0, start=ORIGIN)
     assert "from rest at (0, 0) m" in out
-    assert _value(out, "yaw rate") == pytest.approx(motion.yaw_rate_dps, abs=0.1)
-    assert _value(out, "yaw rate") == pytest.approx(130.0, rel=0.03)  # Section III's CCW spin
+    assert printed_value(out, "yaw rate") == pytest.approx(motion.yaw_rate_dps, abs=0.1)
+    assert printed_value(out, "yaw rate") == pytest.approx(130.0, rel=0.03)  # Section III's CCW spin
 
 
 def test_drive_below_the_dead_band_stands_still(capsys):
     assert _run("drive", "--duty-left", "0.55", "--duty-right", "0.55", "--duration", "2") == 0
     out = capsys.readouterr().out
-    assert _value(out, "forward speed") < 0.005 and "turn radius    none: the car does not move" in out
+    assert printed_value(out, "forward speed") < 0.005 and "turn radius    none: the car does not move" in out
 
 
 def test_drive_uses_the_params_files_twin_table(tmp_path, capsys):
     path = tmp_path / "weak_battery.toml"
     path.write_text("[twin]\nbattery_emf_v = 7.5\n")  # a run-down battery: 4.5 V out of the L293D
     assert _run("drive", "--duty-left", "1", "--duty-right", "1", "--params", str(path)) == 0
-    weak = _value(capsys.readouterr().out, "forward speed")
+    weak = printed_value(capsys.readouterr().out, "forward speed")
     _run("drive", "--duty-left", "1", "--duty-right", "1")
-    fresh = _value(capsys.readouterr().out, "forward speed")
+    fresh = printed_value(capsys.readouterr().out, "forward speed")
     assert weak == pytest.approx(0.75 * fresh, rel=0.05)
 
 
