@@ -1,6 +1,6 @@
 """The calibration's subcommands of ``twin``: ``calibrate``, ``camera-fit``, ``motion-fit`` and the rest.
 
-    twin calibrate [--measurements my_car_measured.toml] [--out params.toml] [--report calib.json]
+    twin calibrate [--measurements my_car_measured.toml] [--no-runs] [--out params.toml] [--report calib.json]
     twin camera-fit photos/ [--out params.toml]
     twin motion-fit run1/telemetry.csv run2/telemetry.csv [--out params.toml]
 
@@ -52,15 +52,22 @@ def _calibrate(args: argparse.Namespace) -> int:
     from calibration.calibrate import calibrate, write_params_file, write_report
     from calibration.physics_fit import UNEXPLAINED_SIGMA
     from calibration.measurements import DEFAULT_MEASUREMENTS, load_measurements
+    from calibration.replay_duties import bins_verdict, format_bins
     from calibration.table import format_table
 
     _check_can_write(args.out, "--out")
     _check_can_write(args.report, "--report")
     measurements_path = args.measurements or DEFAULT_MEASUREMENTS
     measurements = load_measurements(measurements_path)
+    if args.no_runs:
+        measurements = dataclasses.replace(measurements, run=())
     params, start = _base(args)
     result = calibrate(measurements, params, start, progress=not args.quiet and sys.stderr.isatty(), seed=args.seed)
     print(format_table(result.rows))
+    for name, bins in result.run_bins.items():
+        print(f"run {name}: its yaw rate against the fitted twin's under its logged duties, by duty pair")
+        print(format_bins(bins))
+        print(bins_verdict(bins))
     print("fitted [twin]: " + ", ".join(f"{name} = {getattr(result.physics, name):.4g} +- {sigma:.2g}"
                                         for name, sigma in result.fit.sigma.items())
           + f"; gear_static_friction_nm = {result.physics.gear_static_friction_nm:.4g} (from the dead band)")
@@ -71,13 +78,18 @@ def _calibrate(args: argparse.Namespace) -> int:
           + (f"; ruled out by the measurements themselves (see the notes): {'; '.join(ruled_out)}" if ruled_out else "")
           + f"; {result.fit.evaluations} twin evaluations, {result.wall_s:.1f} s")
     unexplained = result.fit.unexplained(measurements)
-    if unexplained:
+    if unexplained and result.fit.series:
+        print(f"the fitted motors, gearbox friction, toe and grip leave {'; '.join(unexplained)} more than "
+              f"{UNEXPLAINED_SIGMA:g} sigma off (the optimiser: {result.fit.message}): the recorded runs and these "
+              "measurements pull apart (for the 2019 car: models/follower/README.md, \"The recorded runs against "
+              "the spin test\"); --no-runs fits these measurements alone")
+    elif unexplained:
         print(f"the fitted motors, gearbox friction and toe leave {'; '.join(unexplained)} more than "
               f"{UNEXPLAINED_SIGMA:g} sigma off (the optimiser: {result.fit.message}); the model's other values "
               "cannot make this car. Try another tyre_friction (now "
               f"{result.physics.tyre_friction:g}) in the [twin] table of a params file and run again with --params: "
               "a car slower on the straight than its spins suggest slips more on its floor and needs less")
-    header = f"Written by `twin calibrate` from {measurements_path}."
+    header = f"Written by `twin calibrate` from {measurements_path}" + (" without its runs." if args.no_runs else ".")
     if args.out is not None:
         write_params_file(args.out, result.params, result.physics, header)
     _print_written(args.out, "controller tables and [twin]")
@@ -137,7 +149,9 @@ def _motion_fit(args: argparse.Namespace) -> int:
 def add_commands(subparsers: argparse._SubParsersAction) -> None:
     """Add ``calibrate``, ``camera-fit``, ``motion-fit``, ``replay-duties``, ``overhead-track`` and ``reenact``."""
     cal = subparsers.add_parser("calibrate", help="fit the twin to measurements, then the controller to the twin")
-    cal.add_argument("--measurements", type=Path, help="measurements TOML (default: the report's Section III)")
+    cal.add_argument("--measurements", type=Path, help="measurements TOML (default: the report's Section III and "
+                                                       "the 2019 car's two recorded runs)")
+    cal.add_argument("--no-runs", action="store_true", help="leave out the file's [[run]] entries: Section III alone")
     _add_base_options(cal, "params file to start from: its [twin] table and controller tables")
     cal.add_argument("--out", type=Path, help="write the complete params file here")
     cal.add_argument("--report", type=Path, help="write the table and the fitted parameters as JSON here")

@@ -1,8 +1,9 @@
 """Measurements of a real car, as data: what the calibration fits the twin and the controller to.
 
-The default set (``measurements_2019.toml``) is the report's Section III. A user's file has
-the same tables; every entry is validated and a bad one raises ``ValueError`` naming it
-(``straight[1].sigma_mps: must be > 0``).
+The default set (``measurements_2019.toml``) is the report's Section III and the car's two
+recorded runs (``[[run]]``: a run folder, relative to the file, whose yaw rate the fit holds the
+twin to, ``calibration.run_fit``). A user's file has the same tables; every entry is validated
+and a bad one raises ``ValueError`` naming it (``straight[1].sigma_mps: must be > 0``).
 """
 from __future__ import annotations
 
@@ -73,6 +74,17 @@ class Ball:
 
 
 @dataclass(frozen=True)
+class Run:
+    """A recorded run (``telemetry.csv`` and ``frames.npz``): its yaw rate, read from its frames, against the
+    twin driven through its logged duties."""
+
+    path: Path
+    """The run folder (a relative path in the file is relative to the file's folder)."""
+    sigma_dps: float
+    """Uncertainty of one frame's yaw rate from the odometry, at full confidence."""
+
+
+@dataclass(frozen=True)
 class Measurements:
     straight: tuple[Straight, ...]
     spin: tuple[Spin, ...]
@@ -80,6 +92,7 @@ class Measurements:
     straight_correction: StraightCorrection
     camera: Camera
     ball: Ball
+    run: tuple[Run, ...] = ()
 
 
 _TABLES = {"speed_decay": SpeedDecay, "straight_correction": StraightCorrection, "camera": Camera, "ball": Ball}
@@ -114,12 +127,30 @@ def _entry(cls: type, table: Any, where: str) -> Any:
     return cls(**values)
 
 
-def measurements_from_dict(data: dict[str, Any]) -> Measurements:
-    """Validated measurements from the TOML tables."""
-    unknown = sorted(set(data) - set(_TABLES) - set(_ARRAYS))
+def _run(table: Any, where: str, base_dir: Path) -> Run:
+    """A ``[[run]]`` entry: ``path`` (text) and ``sigma_dps`` (a positive number)."""
+    if not isinstance(table, dict):
+        raise ValueError(f"{where}: expected a table, got {table!r}")
+    unknown = sorted(set(table) - {"path", "sigma_dps"})
     if unknown:
-        raise ValueError(f"{unknown[0]}: unknown table; expected {sorted(_ARRAYS) + sorted(_TABLES)}")
-    built: dict[str, Any] = {}
+        raise ValueError(f"{where}.{unknown[0]}: unknown entry; {where} has ['path', 'sigma_dps']")
+    path, sigma = table.get("path"), table.get("sigma_dps")
+    if not isinstance(path, str) or not path:
+        raise ValueError(f"{where}.path: expected the run folder's path as text, got {path!r}")
+    if isinstance(sigma, bool) or not isinstance(sigma, (int, float)) or not math.isfinite(sigma) or sigma <= 0:
+        raise ValueError(f"{where}.sigma_dps: an uncertainty must be a number > 0, got {sigma!r}")
+    return Run(base_dir / path, float(sigma))
+
+
+def measurements_from_dict(data: dict[str, Any], base_dir: Path = Path(".")) -> Measurements:
+    """Validated measurements from the TOML tables; ``[[run]]`` paths are taken relative to ``base_dir``."""
+    unknown = sorted(set(data) - set(_TABLES) - set(_ARRAYS) - {"run"})
+    if unknown:
+        raise ValueError(f"{unknown[0]}: unknown table; expected {sorted(_ARRAYS) + sorted(_TABLES) + ['run']}")
+    runs = data.get("run", [])
+    if not isinstance(runs, list):
+        raise ValueError("run: expected [[run]] entries")
+    built: dict[str, Any] = {"run": tuple(_run(row, f"run[{i}]", base_dir) for i, row in enumerate(runs))}
     for name, cls in _ARRAYS.items():
         rows = data.get(name)
         if not isinstance(rows, list) or not rows:
@@ -136,4 +167,4 @@ def measurements_from_dict(data: dict[str, Any]) -> Measurements:
 
 def load_measurements(path: str | Path = DEFAULT_MEASUREMENTS) -> Measurements:
     """Read and validate a measurements file; errors name the file and the entry."""
-    return load_toml(path, measurements_from_dict, "measurements")
+    return load_toml(path, lambda data: measurements_from_dict(data, Path(path).parent), "measurements")

@@ -1,10 +1,10 @@
-"""Fit the twin's physical parameters to a car's measurements (Section III) with least squares.
+"""Fit the twin's physical parameters to a car's measurements (Section III, recorded runs) with least squares.
 
 Each evaluation compiles the twin with trial parameters and runs the experiment behind
 each measurement (``calibration.open_loop``): the straight runs, the spins and the two
 cruises at theta_0 -/+ its uncertainty, whose zero crossing is the twin's theta_0. The
-residuals are (twin - measured) / sigma; ``scipy.optimize.least_squares`` (trust region,
-finite differences of 1 % on each parameter) minimises them.
+residuals are (twin - measured) / sigma; scipy's ``least_squares`` (trust region, finite
+differences of 1 % on each parameter, through ``mujoco.sysid.optimize``) minimises them.
 
 What is fitted and why (``models/follower/README.md``, "How faithful"):
 - the two sides' motor constants: the speeds, the spins and theta_0;
@@ -18,18 +18,38 @@ mostly the noise of the spins' slip). Where the four leave a measurement unexpla
 The gearbox's static friction is not fitted but solved for: the dead band of the
 measurements (no motion at the highest still duty, motion at the next) puts the start
 between them, where a mean motor's torque at rest, through the sagging battery, equals it. The battery, the L293D and the motor resistance keep their datasheet values.
+
+Recorded runs (``[[run]]`` entries, ``calibration.run_fit``) add their yaw-rate time series: one residual
+per frame, the twin driven through the run's logged duties. They see the tyres' grip, which Section III
+cannot (a car that enters a pivot rolling keeps its inner side rolling only if the tyres tow it: the
+2019 pivot turns at 55 deg/s where a grip of 0.34 pivots at 127), so with runs ``tyre_friction`` is
+fitted too (``RUN_FITTED``).
+
+The optimiser is ``mujoco.sysid``'s: the fitted parameters are a ``sysid.ParameterDict``, ``sysid.optimize``
+(its scipy backend: trust region, the same finite differences) minimises the residuals, and
+``sysid.calculate_intervals`` gives 95 % intervals from the residuals' own scatter beside the sigmas
+from the measurements' stated ones. sysid's residual pipeline (``build_residual_fn``, ``ModelSequences``)
+is not used: it compiles an ``MjSpec`` per trial and rolls it out with the recorded controls as the
+actuators' ``ctrl``, while this twin is a dm_control-composed world whose four motors get their volts
+from ``twin.supply``, a battery and L293D solved in Python every 5 steps from two duties and the wheels'
+back-EMF, behind a command latency; and its measurements are not sensor samples but rates over the
+odometry's windows and Section III's steady-state experiments. A ``CustomRolloutFn`` and a
+``ModifyResidualFn`` would replace every stage of that pipeline but the loop around them.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import io
 from dataclasses import dataclass
 from typing import Callable, Optional, Sequence
 
 import numpy as np
-from scipy.optimize import least_squares
+from mujoco import sysid
 
 from calibration.measurements import Measurements
 from calibration.open_loop import TwinFloor, crossing_deg
+from calibration.run_fit import RunSeries, series_residuals, twin_rates
 from controller.params import SteeringParams
 from twin.supply import DriveState, terminal_volts
 from twin.physics_params import FollowerPhysics
@@ -37,6 +57,8 @@ from twin.open_loop import Motion
 
 FITTED = ("motor_constant_left_v_s_per_rad", "motor_constant_right_v_s_per_rad", "gear_coulomb_friction_nm",
           "front_axle_toe_deg")
+RUN_FITTED = FITTED + ("tyre_friction",)
+"""What is fitted when the measurements include recorded runs."""
 UNEXPLAINED_SIGMA = 2.0
 """A twin more than this many of a measurement's sigmas off it does not explain that measurement."""
 SPAN = 4.0
@@ -87,17 +109,20 @@ class Observation:
     spin: tuple[Motion, ...]
     theta0_deg: float
     """Zero crossing of the cruise yaw rate between theta_0 -/+ sigma (Eq. 21)."""
+    runs: tuple[np.ndarray, ...] = ()
+    """The twin's yaw rate per frame of each recorded run (``run_fit.twin_rates``), in the runs' order."""
 
 
-def observe(physics: FollowerPhysics, measurements: Measurements, steering: SteeringParams) -> Observation:
-    """Run every measurement's experiment on the twin."""
+def observe(physics: FollowerPhysics, measurements: Measurements, steering: SteeringParams,
+            series: Sequence[RunSeries] = ()) -> Observation:
+    """Run every measurement's experiment on the twin, and drive it through each run's duties."""
     floor = TwinFloor(physics)
     straight = tuple(floor.drive(s.duty, s.duty) for s in measurements.straight)
     spin = tuple(floor.drive(s.duty_left, s.duty_right) for s in measurements.spin)
     c = measurements.straight_correction
     low, high = c.theta0_deg - c.sigma_deg, c.theta0_deg + c.sigma_deg
     theta0 = crossing_deg(low, floor.cruise_yaw_rate_dps(low, steering), high, floor.cruise_yaw_rate_dps(high, steering))
-    return Observation(physics, straight, spin, theta0)
+    return Observation(physics, straight, spin, theta0, tuple(twin_rates(run, physics) for run in series))
 
 
 def residual_names(measurements: Measurements) -> list[str]:
@@ -107,7 +132,7 @@ def residual_names(measurements: Measurements) -> list[str]:
 
 
 def residuals(observation: Observation, measurements: Measurements) -> np.ndarray:
-    """(twin - measured) / sigma for every straight run, spin and theta_0."""
+    """(twin - measured) / sigma for every straight run, spin and theta_0 (``residual_names``' order)."""
     out = [(o.speed_mps - s.speed_mps) / s.sigma_mps for o, s in zip(observation.straight, measurements.straight)]
     out += [(o.yaw_rate_dps - s.yaw_rate_dps) / s.sigma_dps for o, s in zip(observation.spin, measurements.spin)]
     c = measurements.straight_correction
@@ -124,13 +149,18 @@ class PhysicsFit:
     sigma: dict[str, float]
     """One-sigma uncertainty of each fitted parameter from the measurements' sigmas
     (inverse of J^T J at the solution; inf where the measurements do not constrain it)."""
+    interval_95: dict[str, float]
+    """Half-width of each parameter's 95 % interval from the residuals' own scatter
+    (``sysid.calculate_intervals``: the stated sigmas scaled by how well the twin actually fits)."""
     cost: float
     """Half the sum of squared residuals."""
     evaluations: int
     message: str
     """Why the optimiser stopped (scipy's words)."""
     residuals: tuple[float, ...]
-    """(twin - measured) / sigma at the fitted parameters, in the order of ``residuals``."""
+    """(twin - measured) / sigma of Section III at the fitted parameters, in the order of ``residuals``."""
+    series: tuple[RunSeries, ...] = ()
+    """The recorded runs fitted with Section III (their twin rates: ``observation.runs``)."""
 
     def unexplained(self, measurements: Measurements) -> list[str]:
         """The measurements more than ``UNEXPLAINED_SIGMA`` of their sigmas from the fitted twin."""
@@ -138,37 +168,51 @@ class PhysicsFit:
 
 
 def fit_physics(measurements: Measurements, start: FollowerPhysics, steering: SteeringParams, *,
-                fitted: Sequence[str] = FITTED, max_evaluations: int = 100,
-                on_evaluation: Callable[[], None] = lambda: None) -> PhysicsFit:
+                fitted: Optional[Sequence[str]] = None, series: Sequence[RunSeries] = (),
+                max_evaluations: int = 100, on_evaluation: Callable[[], None] = lambda: None) -> PhysicsFit:
     """Least-squares physical parameters; ``on_evaluation`` is called after each twin evaluation (progress).
 
-    ``max_evaluations`` bounds the twin evaluations, those of the finite-difference Jacobian
-    included (scipy's ``max_nfev`` counts one per step: each step costs 1 + len(fitted)).
+    ``series`` are the measurements' recorded runs, loaded (``run_fit.load_series``); ``fitted``
+    defaults to ``FITTED``, or ``RUN_FITTED`` with runs. ``max_evaluations`` bounds the twin
+    evaluations, those of the finite-difference Jacobian included (scipy's ``max_nfev`` counts one per
+    step: each step costs 1 + len(fitted)).
     """
+    fitted = tuple(fitted if fitted is not None else (RUN_FITTED if series else FITTED))
+    series = tuple(series)
     start_duty = start_duty_of(measurements)
     signed = np.array([name in SIGNED_BOUND for name in fitted])
     bound = np.array([SIGNED_BOUND.get(name, 0.0) for name in fitted])
     # x is value / start for the positive parameters and the value itself for the signed ones
     scale = np.array([1.0 if s else getattr(start, name) for name, s in zip(fitted, signed)])
     x0 = np.where(signed, np.clip([getattr(start, name) for name in fitted], -bound, bound), 1.0)
+    lower, upper = np.where(signed, -bound, 1.0 / SPAN), np.where(signed, bound, SPAN)
+    parameters = sysid.ParameterDict({name: sysid.Parameter(name, x, lo, hi)
+                                      for name, x, lo, hi in zip(fitted, x0, lower, upper)})
     seen: dict[bytes, Observation] = {}
 
     def physics_at(x: np.ndarray) -> FollowerPhysics:
         trial = dataclasses.replace(start, **{name: float(v) for name, v in zip(fitted, x * scale)})
         return with_dead_band(trial, start_duty)
 
-    def fun(x: np.ndarray) -> np.ndarray:
-        observation = observe(physics_at(x), measurements, steering)
+    def all_residuals(observation: Observation) -> list[np.ndarray]:
+        return [residuals(observation, measurements)] + [series_residuals(run, rates)
+                                                         for run, rates in zip(series, observation.runs)]
+
+    def residual_fn(x: np.ndarray, _: sysid.ParameterDict) -> tuple[list[np.ndarray], list, list]:
+        observation = observe(physics_at(x), measurements, steering, series)
         seen[x.tobytes()] = observation
         on_evaluation()
-        return residuals(observation, measurements)
+        return all_residuals(observation), [], []
 
-    lower, upper = np.where(signed, -bound, 1.0 / SPAN), np.where(signed, bound, SPAN)
-    sol = least_squares(fun, x0, bounds=(lower, upper), diff_step=np.where(signed, SIGNED_STEP, 0.01), x_scale=1.0,
-                        max_nfev=max(1, max_evaluations // (len(fitted) + 1)), xtol=1e-4, ftol=1e-6)
-    best = seen.get(sol.x.tobytes()) or observe(physics_at(sol.x), measurements, steering)
-    return PhysicsFit(best.physics, best, dict(zip(fitted, _sigma(sol.jac) * scale)), float(sol.cost), len(seen),
-                      sol.message, tuple(map(float, residuals(best, measurements))))
+    with contextlib.redirect_stdout(io.StringIO()):  # the scipy backend prints every iteration
+        _, sol = sysid.optimize(parameters, residual_fn, optimizer="scipy", verbose=False,
+                                max_iters=max(1, max_evaluations // (len(fitted) + 1)),
+                                diff_step=np.where(signed, SIGNED_STEP, 0.01), x_scale=1.0, xtol=1e-4, ftol=1e-6)
+    best = seen.get(sol.x.tobytes()) or observe(physics_at(sol.x), measurements, steering, series)
+    _, intervals = sysid.calculate_intervals(all_residuals(best), sol.jac)
+    return PhysicsFit(best.physics, best, dict(zip(fitted, _sigma(sol.jac) * scale)),
+                      dict(zip(fitted, np.asarray(intervals) * scale)), float(sol.cost), len(seen),
+                      sol.message, tuple(map(float, residuals(best, measurements))), series)
 
 
 def _sigma(jacobian: np.ndarray) -> np.ndarray:

@@ -10,8 +10,8 @@ the filter on or off as the log says. A blind span of the log whose path keeps t
 camera's field of view (Eq. 13's image edges) was an obscuration, the sheet of Section VI, and the
 twin's sheet is held up over it; a blind span that leaves the view needs no sheet.
 
-The 2019 runs are re-enacted on the physics fitted to them (``calibration/twin_runs2019.toml``,
-which turns at the runs' pivot rate), unless ``--params`` gives another ``[twin]`` table.
+Runs are re-enacted on the model's physics (fitted to Section III and the 2019 runs together, so it
+turns at the runs' pivot rate), unless ``--params`` gives another ``[twin]`` table.
 """
 from __future__ import annotations
 
@@ -38,8 +38,6 @@ from twin.scenarios import Scenario, get_scenario
 from twin.summary import blind_spans
 from twin.world import WorldOptions
 
-RUNS2019_PHYSICS = Path(__file__).with_name("twin_runs2019.toml")
-"""The follower's physics fitted to the 2019 runs (``twin replay-duties``), used for logs without a ``[twin]`` table."""
 DEFAULT_PRESET = "flown2019"
 """The controller of a log without ``params.toml``: what the 2019 car flew."""
 SUMMARY_NAME = "summary.json"
@@ -89,8 +87,6 @@ def _settings(run: RecordedRun, params_file: Optional[str], preset_name: Optiona
     else:
         params, source, physics_file = preset(DEFAULT_PRESET), f"preset {DEFAULT_PRESET} (the folder has no {PARAMS_NAME})", None
     physics = _physics_of(physics_file) if physics_file else None
-    if physics is None and run.is_2019_log:
-        physics = load_physics(RUNS2019_PHYSICS)
     kalman = run.kalman_on
     if kalman is not None and kalman != params.tracker.enabled:
         params = replace(params, tracker=replace(params.tracker, enabled=kalman))

@@ -87,7 +87,7 @@ def add_reenact(subparsers: argparse._SubParsersAction) -> None:
     cmd.add_argument("--out", type=Path, help="output folder (default out/reenact/RUN_NAME)")
     cmd.add_argument("--preset", help="controller preset (default: the run's params.toml, else flown2019)")
     cmd.add_argument("--params", help="params file on top of --preset (or of its own preset line); its [twin] "
-                                      "table sets the physics (default for 2019 logs: calibration/twin_runs2019.toml)")
+                                      "table sets the physics (default: the model's)")
     cmd.add_argument("--seed", type=_seed, help="seed of the sensor noise (default: the run's own, else 0)")
     cmd.add_argument("--leader-path", help="leader_path.csv to move the truck along instead of rebuilding it")
     cmd.add_argument("--video", action="store_true", help="also write reenact.mp4 (real | twin | mask | logs)")

@@ -25,8 +25,8 @@ def _start(text: str) -> Pose2D:
 
 
 def _replay_duties(args: argparse.Namespace) -> int:
-    from calibration.replay_duties import (MIN_BIN_FRAMES, START, TOLERANCE_DPS, TOLERANCE_FRAC, format_bins,
-                                           replay_run, write_replay)
+    from calibration.replay_duties import (MIN_BIN_FRAMES, START, TOLERANCE_DPS, TOLERANCE_FRAC, bins_verdict,
+                                           format_bins, replay_run, write_replay)
     from controller.params import load_params, preset
     from twin.camera import CameraConfig
     from twin.physics_params import load_physics, model_physics
@@ -42,6 +42,7 @@ def _replay_duties(args: argparse.Namespace) -> int:
     print(format_bins(replay.bins))
     print(f"within: the twin's true median within {100 * TOLERANCE_FRAC:g} % (or {TOLERANCE_DPS:g} deg/s) of the "
           f"real car's, judged where the run has >= {MIN_BIN_FRAMES} frames with a rate")
+    print(bins_verdict(replay.bins))
     bumped = int(replay.columns["twin_bumped"].sum())
     if bumped:
         print(f"warning: the twin's follower touched the room in {bumped} frames; try another --start")

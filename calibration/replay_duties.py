@@ -140,7 +140,7 @@ class Replay:
     twin: Optional[YawTrack] = None
 
 
-def _logged_inputs(run: RecordedRun) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def logged_inputs(run: RecordedRun) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The run's frame times and duties as floats, refused with the column's name when not numbers."""
     values = []
     for name in ("t_s", "duty_left", "duty_right"):
@@ -160,7 +160,7 @@ def replay_run(run_dir: str | Path, *, physics: Optional[FollowerPhysics] = None
     if run.camera is None:
         raise ValueError(f"{run.path}: no frames.npz; the replay reads the yaw rate from the run's own frames "
                          "(twin runs: `twin run ... --save-frames`)")
-    t_s, duty_left, duty_right = _logged_inputs(run)
+    t_s, duty_left, duty_right = logged_inputs(run)
     if len(t_s) < 3:
         raise ValueError(f"{run.path}: {len(t_s)} frames; the odometry needs at least 3")
     drive = drive_logged_duties(t_s, duty_left, duty_right, physics=physics, camera=camera, start=start, seed=seed)
@@ -297,3 +297,10 @@ def format_bins(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def bins_verdict(bins: list[dict]) -> str:
+    """The fidelity target's line: how many judged bins the twin's true median meets."""
+    judged = [b for b in bins if b["judged"]]
+    met = sum(b["within_true"] for b in judged)
+    return (f"target: {met} of {len(judged)} duty bins with >= {MIN_BIN_FRAMES} real frames within "
+            f"{100 * TOLERANCE_FRAC:g} % (or {TOLERANCE_DPS:g} deg/s) of the real car's median"
+            + (": met" if met == len(judged) else ": NOT met"))

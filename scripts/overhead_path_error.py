@@ -3,7 +3,7 @@
     .venv/bin/python scripts/overhead_path_error.py RUN_DIR OVERHEAD_TRACK.csv OFFSET_S [PARAMS.toml]
 
 The path and the follower's open-loop drive through the logged duties are ``calibration.reenact``'s
-(for the 2019 runs on ``calibration/twin_runs2019.toml``'s physics, or PARAMS.toml's); the path is
+(on the model's physics, or PARAMS.toml's); the path is
 moved rigidly onto the video by the follower's track (``calibration.overhead.path_error``) and compared
 ball to ball. Prints the error of the whole path and of its seen part.
 """

@@ -21,7 +21,7 @@
              larger of two equal-priority geoms'). -->
         <default class="tyre_contact">
           <geom type="sphere" size="0.0325" mass="0.025" group="3" contype="1" conaffinity="1" priority="1"
-                condim="3" friction="0.340 0.005 0.0001" solref="0.01 1" solimp="0.9 0.95 0.001"/>
+                condim="3" friction="0.841 0.005 0.0001" solref="0.01 1" solimp="0.9 0.95 0.001"/>
         </default>
         <default class="tyre_visual">
           <geom type="cylinder" size="0.0325 0.013" euler="90 0 0" rgba="0.08 0.08 0.08 1"/>
@@ -33,9 +33,9 @@
              damping, Coulomb, static, Stribeck). The input is the terminal voltage twin.drive computes
              from the duty, the battery and the L293D; the driver's clamp diodes hold it within 1.3 V
              beyond the rails. -->
-        <dcmotor motorconst="0.3444 0.3444" resistance="14.5" lugre="10 0.155 0.00502 0.0725 2.5" ctrlrange="-1.3 10.3"/>
+        <dcmotor motorconst="0.3230 0.3230" resistance="14.5" lugre="10 0.155 0.003725 0.07089 2.5" ctrlrange="-1.3 10.3"/>
         <default class="tt_motor_right">
-          <dcmotor motorconst="0.3596 0.3596"/>
+          <dcmotor motorconst="0.3653 0.3653"/>
         </default>
       </default>
     </default>
@@ -75,13 +75,13 @@
               resolution="80 60" sensorsize="0.0036 0.0027" focalpixel="86.13 86.13" principalpixel="-8.14 0"/>
       <!-- The front axle's toe (euler z of both front wheels, degrees, positive: pointing left), which
            makes the car curve at equal duties: theta_0 = 15 deg (Eq. 21) corrects it. -->
-      <body name="wheel_fl" pos="0.05 0.072 0" euler="0 0 0.406" childclass="wheel">
+      <body name="wheel_fl" pos="0.05 0.072 0" euler="0 0 0.711" childclass="wheel">
         <joint name="tyre_fl" class="tyre_spring"/>
         <joint name="wheel_fl"/>
         <geom name="wheel_fl" class="tyre_contact"/>
         <geom name="wheel_fl_visual" class="tyre_visual"/>
       </body>
-      <body name="wheel_fr" pos="0.05 -0.072 0" euler="0 0 0.406" childclass="wheel">
+      <body name="wheel_fr" pos="0.05 -0.072 0" euler="0 0 0.711" childclass="wheel">
         <joint name="tyre_fr" class="tyre_spring"/>
         <joint name="wheel_fr"/>
         <geom name="wheel_fr" class="tyre_contact"/>
