@@ -50,5 +50,5 @@ def test_the_twin_turns_no_slower_than_its_inner_side_drives(inner_duty):
     assert alone > 0.25
     for left, right in ((inner_duty, 1.0), (1.0, inner_duty)):
         turning = floor.drive(left, right)
-        assert abs(turning.yaw_rate_dps) > 5.0  # a real turn
+        assert abs(turning.yaw_rate_dps) > 2.0  # a real turn (straight, the toe's drift: 0.7 deg/s)
         assert turning.speed_mps >= 0.99 * alone  # 1 %: the battery sags more with the outer side loaded

@@ -1,16 +1,22 @@
 """calibration/physics_fit.py: the least-squares fit recovers a twin's parameters from its own runs."""
 import dataclasses
+from pathlib import Path
 
+import numpy as np
 import pytest
 
-from calibration.measurements import Straight, StraightCorrection, load_measurements
+import calibration
+from calibration.measurements import Run, Straight, StraightCorrection, load_measurements
 from calibration.open_loop import TwinFloor, straight_theta0_deg
 from calibration.physics_fit import FITTED, fit_physics, observe, start_duty_of, with_dead_band
+from calibration.run_fit import load_series, series_bins, window_confidence
 from controller.params import preset
-from twin.physics_params import model_physics
+from twin.physics_params import load_physics, model_physics
 
 STEERING = preset("paper").steering
-REPORT = load_measurements()
+REPORT = dataclasses.replace(load_measurements(), run=())  # Section III alone
+SECTION3 = load_physics(Path(calibration.__file__).with_name("twin_section3.toml"))
+"""The Section-III-only fit, the model these tests of the Section III fit were worked out on."""
 
 
 def test_the_dead_band_sits_between_the_still_and_the_moving_runs():
@@ -34,7 +40,7 @@ def test_the_dead_band_without_a_moving_run_above_it():
 def synthetic():
     """A different car (stronger left, weaker right, stiffer gearboxes, less toe), 'measured' on the
     twin with a lab's instruments: sigmas a quarter of the report's, so that the sides separate."""
-    base = model_physics()
+    base = SECTION3
     truth = with_dead_band(dataclasses.replace(
         base,
         motor_constant_left_v_s_per_rad=1.04 * base.motor_constant_left_v_s_per_rad,
@@ -62,7 +68,7 @@ def test_fit_recovers_known_parameters_from_synthetic_twin_data(synthetic):
         assert fit.sigma[name] < 0.05 * getattr(truth, name)  # the sides are well measured
         assert getattr(fit.physics, name) == pytest.approx(getattr(truth, name), rel=0.03)
     assert fit.physics.front_axle_toe_deg == pytest.approx(truth.front_axle_toe_deg, abs=0.15)
-    assert fit.physics.tyre_friction == model_physics().tyre_friction  # not fitted: see the module's notes
+    assert fit.physics.tyre_friction == SECTION3.tyre_friction  # not fitted without runs: see the module's notes
 
 
 def test_the_fitted_twin_reproduces_the_synthetic_measurements(synthetic):
@@ -77,3 +83,38 @@ def test_the_fitted_twin_reproduces_the_synthetic_measurements(synthetic):
         assert seen.yaw_rate_dps == pytest.approx(s.yaw_rate_dps, abs=0.5 * s.sigma_dps)
     assert o.theta0_deg == pytest.approx(measured.straight_correction.theta0_deg, abs=1.5)
     assert fit.cost < 0.5 and fit.evaluations <= 100  # the budget: about 0.3 s each
+
+
+def test_window_confidence_is_the_mean_ncc_of_the_windows_pairs():
+    ncc = np.array([np.nan, 0.9, 0.7, -0.2, np.nan])
+    first, last = np.array([-1, 0, 0, 1, 2]), np.array([-1, 2, 2, 3, 4])
+    # frame 1: pairs 1, 2 -> (0.9 + 0.7) / 2; frame 3: pairs 2, 3 -> (0.7 + 0) / 2; frame 4: pairs 3, 4 -> 0
+    assert window_confidence(ncc, first, last) == pytest.approx([0.0, 0.8, 0.8, 0.35, 0.0])
+
+
+@pytest.fixture(scope="module")
+def synthetic_grip(real_runs):
+    """A car with grip 0.6 'recorded' on the twin: leftTurnKalman's duties and frame windows, its yaw rates the
+    twin's own, and Section III measured on it; the fit of the grip alone starts from the model's 0.84."""
+    truth = dataclasses.replace(model_physics(), tyre_friction=0.6)
+    run = load_series(Run(real_runs / "leftTurnKalman", 20.0))
+    seen = observe(truth, REPORT, STEERING, [run])
+    recorded = dataclasses.replace(run, real_rate_dps=np.where(run.used, seen.runs[0], np.nan))
+    measured = dataclasses.replace(
+        REPORT, straight=tuple(dataclasses.replace(s, speed_mps=o.speed_mps if s.speed_mps > 0 else 0.0)
+                               for s, o in zip(REPORT.straight, seen.straight)),
+        spin=tuple(dataclasses.replace(s, yaw_rate_dps=o.yaw_rate_dps) for s, o in zip(REPORT.spin, seen.spin)))
+    fit = fit_physics(measured, model_physics(), STEERING, fitted=("tyre_friction",), series=[recorded],
+                      max_evaluations=30)
+    return truth, recorded, fit
+
+
+def test_a_runs_yaw_rate_series_finds_the_grip_section3_cannot(synthetic_grip):
+    truth, recorded, fit = synthetic_grip
+    assert fit.series == (recorded,) and len(fit.observation.runs) == 1
+    assert fit.physics.tyre_friction == pytest.approx(truth.tyre_friction, abs=0.03)
+    assert abs(fit.physics.tyre_friction - truth.tyre_friction) <= 2.0 * fit.sigma["tyre_friction"] + 0.01
+    assert 0 < fit.interval_95["tyre_friction"] < 0.2
+    pivot = [b for b in series_bins(recorded, fit.observation.runs[0]) if b["judged"]]
+    assert [round(b["duty_left_median"], 2) for b in pivot] == [0.26]
+    assert pivot[0]["within_true"] and pivot[0]["true_over_real"] == pytest.approx(1.0, abs=0.05)

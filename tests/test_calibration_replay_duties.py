@@ -13,7 +13,7 @@ from twin.camera import CameraConfig
 from cli import main
 from twin.physics_params import load_physics
 
-RUNS_FIT = Path(calibration.__file__).parent / "twin_runs2019.toml"
+SECTION3 = Path(calibration.__file__).parent / "twin_section3.toml"
 
 
 def _cut_2019_run(real_runs, tmp_path, first: int, last: int):
@@ -100,14 +100,14 @@ def test_bad_run_folders_get_one_line(real_runs, tmp_path, capsys):
         main(["replay-duties", str(bad_duty), "--start", "1,2"])
 
 
-def test_runs_fit_meets_the_pivot_the_model_misses(real_runs, tmp_path):
-    """Frames 30-60 of leftTurnKalman (the approach, then the pivot at 0.26 / 1.0): the model's physics
-    pivots at more than twice the real rate; calibration/twin_runs2019.toml (grip 0.85) keeps the rolling
-    inner side rolling and meets the run within 15 %."""
+def test_the_model_meets_the_pivot_the_section3_fit_misses(real_runs, tmp_path):
+    """Frames 30-60 of leftTurnKalman (the approach, then the pivot at 0.26 / 1.0): the Section-III-only fit
+    (calibration/twin_section3.toml, grip 0.34) pivots at more than twice the real rate; the model (fitted
+    to the runs too, grip 0.84) keeps the rolling inner side rolling and meets the run within 15 %."""
     run = _cut_2019_run(real_runs, tmp_path, 30, 60)
+    section3 = replay_run(run, physics=load_physics(SECTION3)).bins
     model = replay_run(run).bins
-    runs_fit = replay_run(run, physics=load_physics(RUNS_FIT)).bins
-    for bins in (model, runs_fit):
+    for bins in (model, section3):
         assert [round(b["duty_left_median"], 2) for b in bins] == [0.26] and bins[0]["judged"]
-    assert model[0]["true_over_real"] > 2.0 and not model[0]["within_true"]
-    assert runs_fit[0]["true_over_real"] == pytest.approx(1.0, abs=0.15) and runs_fit[0]["within_true"]
+    assert section3[0]["true_over_real"] > 2.0 and not section3[0]["within_true"]
+    assert model[0]["true_over_real"] == pytest.approx(1.0, abs=0.15) and model[0]["within_true"]
