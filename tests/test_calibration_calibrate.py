@@ -1,7 +1,12 @@
-"""calibration/calibrate.py and table.py: the default calibration meets every target the measurements allow."""
+"""calibration/calibrate.py and table.py: the Section III calibration meets every target the measurements allow;
+with the recorded runs the fit meets the runs and the spins from rest pull apart (a measured conflict)."""
+import dataclasses
 import json
+from pathlib import Path
 
 import pytest
+
+import calibration as calibration_package
 
 from calibration.calibrate import MAX_EVALUATIONS, calibrate, write_params_file, write_report
 from calibration.measurements import load_measurements
@@ -16,9 +21,37 @@ RULED_OUT = {
 """Rows the report's own numbers rule out (calibration/consistency.py), with what their note says."""
 
 
+SECTION3 = Path(calibration_package.__file__).with_name("twin_section3.toml")
+
+
 @pytest.fixture(scope="module")
 def calibration():
+    """Section III alone (`twin calibrate --no-runs`) from its own fit, calibration/twin_section3.toml."""
+    return calibrate(dataclasses.replace(load_measurements(), run=()), preset("paper"), load_physics(SECTION3))
+
+
+@pytest.fixture(scope="module")
+def with_runs():
+    """The default measurements (Section III and the two 2019 runs) from the model, which is their fit."""
     return calibrate(load_measurements(), preset("paper"), model_physics())
+
+
+def test_with_the_runs_the_fit_meets_them_and_the_spins_from_rest_are_the_measured_conflict(with_runs):
+    """The runs' judged duty bins (the pivot at 0.26 / 1.0, standing still, straight) within 15 %; the spins from
+    rest 8-12 % slow (115.6 / -124.2 deg/s against 130 / -134 on 2026-12-15), the fit's grip near the model's."""
+    assert with_runs.fit.evaluations <= MAX_EVALUATIONS // 2
+    assert with_runs.physics.tyre_friction == pytest.approx(model_physics().tyre_friction, rel=0.05)
+    assert set(with_runs.fit.sigma) == set(with_runs.fit.interval_95) and "tyre_friction" in with_runs.fit.sigma
+    judged = {name: [b for b in bins if b["judged"]] for name, bins in with_runs.run_bins.items()}
+    assert {name: len(bins) for name, bins in judged.items()} == {"leftTurnKalman": 1, "sporadicObscurationNoKalman": 2}
+    assert all(b["within_true"] for bins in judged.values() for b in bins)
+    pivot = judged["leftTurnKalman"][0]
+    assert pivot["duty_left_median"] == pytest.approx(0.26, abs=0.005) and pivot["real_median_dps"] > 45.0
+    rows = {row.measurement: row for row in with_runs.rows}
+    for name, low, high in (("spin, left 0 / right 1 (CCW +)", -14.0, -8.0),
+                            ("spin, left 1 / right 0 (CCW +)", 5.0, 10.0)):
+        assert low < rows[name].error < high and not rows[name].within, name
+    assert rows["speed at duty 0.55, from rest"].within and rows["theta_0 that drives straight, Eq. 21"].within
 
 
 def test_the_default_fit_converges_well_inside_its_budget(calibration):

@@ -1,5 +1,6 @@
 """calibration/cli.py: `twin calibrate`, `twin camera-fit` and `twin motion-fit`."""
 import json
+from pathlib import Path
 
 import pytest
 
@@ -16,9 +17,18 @@ def _run(*argv: str) -> int:
     return run_command(add_commands, *argv)
 
 
+SECTION3 = str(DEFAULT_MEASUREMENTS.with_name("twin_section3.toml"))
+
+
+def _section3_text() -> str:
+    """The default measurements without the recorded runs (their folders are relative to the default's)."""
+    text = DEFAULT_MEASUREMENTS.read_text()
+    return text[:text.index("# The car's recorded runs")]
+
+
 def test_calibrate_a_users_slower_car(tmp_path, capsys):
     """A user's file: a slower car (its spins slower too) that needs less theta_0; the twin and the controller follow."""
-    text = DEFAULT_MEASUREMENTS.read_text()
+    text = _section3_text()
     for old, new in (("speed_mps = 0.52", "speed_mps = 0.47"), ("speed_mps = 0.31", "speed_mps = 0.28"),
                      ("yaw_rate_dps = 130.0", "yaw_rate_dps = 118.0"), ("yaw_rate_dps = -134.0", "yaw_rate_dps = -121.0"),
                      ("theta0_deg = 15.0", "theta0_deg = 5.0")):
@@ -27,7 +37,7 @@ def test_calibrate_a_users_slower_car(tmp_path, capsys):
     measured.write_text(text)
     out, report = tmp_path / "params.toml", tmp_path / "calib.json"
     assert _run("calibrate", "--measurements", str(measured), "--out", str(out), "--report", str(report),
-                "--quiet") == 0
+                "--params", SECTION3, "--quiet") == 0
     printed = capsys.readouterr().out
     assert "| speed at duty 1 | 0.47 m/s |" in printed and f"wrote {out}" in printed
     table = {row["measurement"]: row for row in json.loads(report.read_text())["table"]}
@@ -36,21 +46,21 @@ def test_calibrate_a_users_slower_car(tmp_path, capsys):
     assert abs(table["theta_0 that drives straight, Eq. 21"]["twin"] - 5.0) < 5.0
     params, physics = load_params(out), load_physics(out)
     assert params.motion.speed_full_mps == pytest.approx(0.47, rel=0.02)
-    default = model_physics()
+    default = load_physics(SECTION3)
     assert physics.motor_constant_left_v_s_per_rad > default.motor_constant_left_v_s_per_rad  # slower: more back-EMF
     assert params.steering.desired_range_m == preset("paper").steering.desired_range_m
 
 
 def test_a_car_that_slips_more_is_explained_and_fitted_with_less_grip(tmp_path, capsys):
     """Slower on the straight (0.45 / 0.25 m/s) with the report's spins: the motors alone cannot make it."""
-    text = DEFAULT_MEASUREMENTS.read_text().replace("speed_mps = 0.52", "speed_mps = 0.45")
+    text = _section3_text().replace("speed_mps = 0.52", "speed_mps = 0.45")
     measured = tmp_path / "slippy.toml"
     measured.write_text(text.replace("speed_mps = 0.31", "speed_mps = 0.25"))
-    assert _run("calibrate", "--measurements", str(measured), "--quiet") == 0
+    assert _run("calibrate", "--measurements", str(measured), "--params", SECTION3, "--quiet") == 0
     printed = capsys.readouterr().out
     assert "spin at duties 0 / 1" in printed and "Try another tyre_friction (now 0.34)" in printed
     grip = tmp_path / "grip.toml"
-    grip.write_text("[twin]\ntyre_friction = 0.12\n")
+    grip.write_text(Path(SECTION3).read_text().replace("tyre_friction = 0.34", "tyre_friction = 0.12"))
     report = tmp_path / "calib.json"
     assert _run("calibrate", "--measurements", str(measured), "--params", str(grip), "--report", str(report),
                 "--quiet") == 0
@@ -65,6 +75,14 @@ def test_calibrate_refuses_a_bad_measurements_file(tmp_path):
     bad.write_text(DEFAULT_MEASUREMENTS.read_text().replace("sigma_dps = 4.0", "sigma_dps = 0.0", 1))
     with pytest.raises(ValueError, match=r"bad\.toml: spin\[0\]\.sigma_dps: an uncertainty must be > 0"):
         _run("calibrate", "--measurements", str(bad), "--quiet")
+
+
+def test_a_run_entry_whose_folder_is_missing_is_one_error_naming_it(tmp_path):
+    """The default file copied elsewhere: its [[run]] paths are relative to it, so they point nowhere."""
+    moved = tmp_path / "moved.toml"
+    moved.write_text(DEFAULT_MEASUREMENTS.read_text())
+    with pytest.raises(ValueError, match=r"real_runs/leftTurnKalman"):
+        _run("calibrate", "--measurements", str(moved), "--quiet")
 
 
 @pytest.mark.parametrize("command", [["calibrate", "--quiet"], ["camera-fit", "photos"], ["motion-fit", "run.csv"]])

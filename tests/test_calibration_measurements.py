@@ -15,6 +15,22 @@ def test_default_set_is_the_reports_section_iii():
     assert (m.ball.yellow_area_pct_at_1m, m.ball.green_area_pct_at_1m) == (0.59, 0.48)
 
 
+def test_default_runs_are_the_shipped_2019_runs_relative_to_the_file():
+    runs = load_measurements().run
+    assert [(r.path.parent.resolve(), r.path.name) for r in runs] == [
+        (DEFAULT_MEASUREMENTS.parent.parent / "data" / "real_runs", name)
+        for name in ("leftTurnKalman", "sporadicObscurationNoKalman")]
+    assert all((r.path / "telemetry.csv").is_file() and r.sigma_dps == 20.0 for r in runs)
+
+
+def test_runs_are_optional_and_relative_to_the_given_folder(tmp_path):
+    data = _default()
+    data.pop("run")
+    assert measurements_from_dict(data).run == ()
+    data["run"] = [{"path": "runs/a", "sigma_dps": 5}]
+    assert measurements_from_dict(data, tmp_path).run[0].path == tmp_path / "runs" / "a"
+
+
 def _default():
     return tomllib.loads(DEFAULT_MEASUREMENTS.read_text())
 
@@ -31,6 +47,10 @@ def _default():
     (lambda d: d.pop("ball"), r"ball: missing table"),
     (lambda d: d.update(wheels={}), r"wheels: unknown table"),
     (lambda d: d.update(straight=[]), r"straight: expected one or more"),
+    (lambda d: d["run"][0].update(sigma_dps=0), r"run\[0\]\.sigma_dps: an uncertainty must be a number > 0"),
+    (lambda d: d["run"][1].update(path=3), r"run\[1\]\.path: expected the run folder's path as text"),
+    (lambda d: d["run"][0].update(speed=1), r"run\[0\]\.speed: unknown entry"),
+    (lambda d: d.update(run={"path": "x"}), r"run: expected \[\[run\]\] entries"),
 ])
 def test_bad_entries_are_named(edit, message):
     data = _default()
