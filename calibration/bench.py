@@ -49,7 +49,7 @@ def _bin_row(run: str, b: dict) -> str:
 
 def targets_table(result: Calibration) -> str:
     """The runs' duty bins against the fitted twin, and each run's verdict line."""
-    lines = [f"| {'run (the fitted twin)':<28} | {'duties L / R':<11} | frames | real deg/s | twin deg/s | "
+    lines = [f"| {'run (the fitted twin)':<28} | {'duties L/R':<11} | frames | real deg/s | twin deg/s | "
              f"{'within 15 %':<19} |", "|" + "|".join("-" * n for n in (30, 13, 8, 12, 12, 21)) + "|"]
     verdicts = []
     for run, bins in result.run_bins.items():

@@ -77,12 +77,20 @@ def test_calibrate_refuses_a_bad_measurements_file(tmp_path):
         _run("calibrate", "--measurements", str(bad), "--quiet")
 
 
-def test_a_run_entry_whose_folder_is_missing_is_one_error_naming_it(tmp_path):
-    """The default file copied elsewhere: its [[run]] paths are relative to it, so they point nowhere."""
+def test_a_run_entry_whose_folder_is_missing_is_one_error_naming_it_and_no_runs_leaves_them_out(tmp_path, capsys):
+    """The default file copied elsewhere: its [[run]] paths are relative to it, so they point nowhere;
+    --no-runs fits Section III alone and never opens them."""
     moved = tmp_path / "moved.toml"
     moved.write_text(DEFAULT_MEASUREMENTS.read_text())
     with pytest.raises(ValueError, match=r"real_runs/leftTurnKalman"):
         _run("calibrate", "--measurements", str(moved), "--quiet")
+    out = tmp_path / "section3.toml"
+    assert _run("calibrate", "--measurements", str(moved), "--no-runs", "--params", SECTION3, "--out", str(out),
+                "--quiet") == 0
+    printed = capsys.readouterr().out
+    assert "run leftTurnKalman" not in printed and "target:" not in printed
+    assert out.read_text().startswith(f"# Written by `twin calibrate` from {moved} without its runs.")
+    assert load_physics(out).tyre_friction == 0.34  # Section III does not fit the grip
 
 
 @pytest.mark.parametrize("command", [["calibrate", "--quiet"], ["camera-fit", "photos"], ["motion-fit", "run.csv"]])
