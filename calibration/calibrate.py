@@ -60,7 +60,8 @@ class Calibration:
             "controller": params_to_dict(self.params),
             "speed_decay_runs": [dict(zip(("duty_left", "duty_right", "speed_mps"), map(float, r)))
                                  for r in self.motion.decay_rows],
-            "runs": self.run_bins,
+            "runs": {name: [{key: finite_or_none(v) if isinstance(v, float) else v for key, v in row.items()}
+                            for row in bins] for name, bins in self.run_bins.items()},
             "camera": {"images": self.camera.fit.used, "skipped": list(self.camera.fit.skipped),
                        "angle_rms_deg": self.camera.fit.angle_rms_deg, "range_rms_m": self.camera.fit.range_rms_m},
         }
