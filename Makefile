@@ -1,12 +1,13 @@
 # make run   - set everything up, run the default headless scenario into out/
 # make test  - set everything up, run the test suite
 # make bench - set everything up, print the benchmark tables
+# make golden - rewrite tests/data/golden/ after a deliberate change of physics or rendering
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup gl run test bench clean
+.PHONY: setup gl run test bench golden clean
 
 $(STAMP): pyproject.toml
 	@test -n "$(PYTHON)" || { echo "make: no python3.11 or python3 on PATH" >&2; exit 1; }
@@ -25,6 +26,9 @@ run: gl
 
 test: gl
 	$(BIN)/python -m pytest
+
+golden: gl
+	$(BIN)/python -m pytest tests/test_golden_telemetry.py -q --regenerate-golden
 
 bench: gl
 	$(BIN)/python -m controller.bench

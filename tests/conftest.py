@@ -1,4 +1,4 @@
-"""Shared fixtures: where the recorded 2019 runs are."""
+"""Shared fixtures: where the recorded 2019 runs are; the ``--regenerate-golden`` option."""
 from __future__ import annotations
 
 import os
@@ -11,6 +11,12 @@ from twin.gl import choose_backend
 choose_backend()  # before any test module imports MuJoCo
 
 REPO = Path(__file__).resolve().parents[1]
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--regenerate-golden", action="store_true", dest="regenerate_golden",
+                     help="rewrite tests/data/golden/ from this code (after a deliberate change of "
+                          "physics or rendering; see tests/test_golden_telemetry.py)")
 
 
 def real_runs_dir() -> Path:
