@@ -33,7 +33,7 @@ from typing import Iterator, Optional
 
 import numpy as np
 
-from controller.runfolder import check_complete
+from controller.runfolder import check_complete, part_path
 from controller.telemetry import read_telemetry
 
 LOG2019_COLUMNS = {
@@ -222,14 +222,14 @@ def open_frames(npz_path: str | Path, n_rows: int) -> Frames:
 
 def write_frames(npz_path: str | Path, camera: np.ndarray, frame: np.ndarray,
                  mask: Optional[np.ndarray] = None, *, compressed: bool = False) -> None:
-    """Write ``frames.npz`` (stored, or deflate-compressed) through ``NAME.part`` and a rename.
+    """Write ``frames.npz`` (stored, or deflate-compressed) through its temporary name and a rename.
 
-    ``camera`` may be a memory map: it is written in chunks. The ``.part`` file is
-    created new (``O_EXCL | O_NOFOLLOW``), so a link planted under that name is refused,
-    never followed.
+    ``camera`` may be a memory map: it is written in chunks. The temporary file
+    (``controller.runfolder.part_path``: ``frames.part.npz``) is created new
+    (``O_EXCL | O_NOFOLLOW``), so a link planted under that name is refused, never followed.
     """
     npz_path = Path(npz_path)
-    part = npz_path.with_name(npz_path.name + ".part")
+    part = part_path(npz_path)
     if os.path.lexists(part):
         if not part.is_symlink() and part.is_file():
             part.unlink()  # our own leftover of an interrupted write

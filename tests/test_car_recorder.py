@@ -116,8 +116,8 @@ def test_recover_does_not_follow_a_planted_part_link(real_runs, tmp_path):
     _crashed(real_runs, folder)
     victim = tmp_path / "victim.txt"
     victim.write_text("precious\n")
-    (folder / "frames.npz.part").symlink_to(victim)
-    with pytest.raises(ValueError, match=r"frames\.npz\.part: a symlink; a run folder holds only regular files"):
+    (folder / "frames.part.npz").symlink_to(victim)  # controller.runfolder.part_path's name
+    with pytest.raises(ValueError, match=r"frames\.part\.npz: a symlink; a run folder holds only regular files"):
         assemble_frames(folder)
     assert victim.read_text() == "precious\n" and (folder / "frames.u8").stat().st_size == 12 * 60 * 80 * 3
 

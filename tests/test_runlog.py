@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from controller.replay import main as replay_main
+from controller.runfolder import part_path
 from controller.runlog import MAX_FRAME_SIDE_PX, load_run, write_frames
 
 N = 91
@@ -51,7 +52,24 @@ def test_written_frames_read_back_exactly(folder, recorded):
         assert {i.compress_type for i in z.infolist()} == {zipfile.ZIP_STORED}
     run = load_run(folder)
     assert np.array_equal(run.camera, recorded["camera"]) and np.array_equal(run.mask, recorded["mask"])
-    assert not (folder / "frames.npz.part").exists()
+    assert not (folder / "frames.part.npz").exists()
+
+
+def test_frames_are_written_under_the_run_folders_one_temporary_name(folder, recorded, tmp_path):
+    """``controller.runfolder.part_path`` names every temporary file (``frames.part.npz``): a leftover of an
+    interrupted write is replaced, a link planted under that name is refused and its target kept."""
+    assert part_path(folder / "frames.npz") == folder / "frames.part.npz"
+    (folder / "frames.part.npz").write_bytes(b"half a zip")
+    write_frames(folder / "frames.npz", recorded["camera"][:3], recorded["frame"][:3])
+    assert not (folder / "frames.part.npz").exists()
+    with np.load(folder / "frames.npz") as npz:
+        assert np.array_equal(npz["camera"], recorded["camera"][:3])
+    victim = tmp_path.parent / f"{tmp_path.name}-victim.txt"
+    victim.write_text("precious\n")
+    (folder / "frames.part.npz").symlink_to(victim)
+    with pytest.raises(ValueError, match=r"frames\.part\.npz: not a regular file; refusing to write over it"):
+        write_frames(folder / "frames.npz", recorded["camera"][:3], recorded["frame"][:3])
+    assert victim.read_text() == "precious\n"
 
 
 def _npz(folder, **arrays):

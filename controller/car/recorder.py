@@ -28,6 +28,7 @@ from typing import Optional
 import numpy as np
 
 from controller.params import Params, save_params
+from controller.runfolder import part_path
 from controller.runlog import CSV_NAME, MAX_FRAME_SIDE_PX, NPZ_NAME, PARAMS_NAME, write_frames
 from controller.telemetry import TelemetryRecord, TelemetryWriter, parse_telemetry
 
@@ -153,7 +154,7 @@ def assemble_frames(run_dir: str | Path) -> int:
     """
     run_dir = Path(run_dir)
     raw_path, shape_path = run_dir / RAW_NAME, run_dir / SHAPE_NAME
-    _check_regular(run_dir, (RAW_NAME, SHAPE_NAME, CSV_NAME, NPZ_NAME, NPZ_NAME + ".part"))
+    _check_regular(run_dir, (RAW_NAME, SHAPE_NAME, CSV_NAME, NPZ_NAME, part_path(run_dir / NPZ_NAME).name))
     if not raw_path.exists():
         raise ValueError(f"{run_dir}: no {RAW_NAME} to assemble")
     raw_bytes = raw_path.stat().st_size
