@@ -2,10 +2,11 @@
 from __future__ import annotations
 
 import os
-import stat
 import tomllib
 from pathlib import Path
 from typing import Any, Callable, TypeVar
+
+from controller.regularfile import open_regular
 
 T = TypeVar("T")
 
@@ -33,26 +34,11 @@ def read_text_file(path: Path, what: str, limit_bytes: int = MAX_TOML_BYTES) -> 
     """The UTF-8 text (a leading byte-order mark dropped) of the regular file ``path``.
 
     Any problem is a ``ValueError`` starting with the path: a missing file, a folder, a FIFO,
-    a device or other non-regular file (opened without blocking and refused before a byte
-    is read), a file above ``limit_bytes``, text that is not UTF-8.
+    a device or other non-regular file (``controller.regularfile.open_regular``: refused before a
+    byte is read), a file above ``limit_bytes``, text that is not UTF-8. A symlink is followed.
     """
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such {what} file") from None
-    except OSError as err:
-        raise ValueError(f"{path}: cannot read: {err.strerror or err}") from None
-    try:
-        mode = os.fstat(fd).st_mode
-        if stat.S_ISDIR(mode):
-            raise ValueError(f"{path}: is a directory, expected a TOML file")
-        if not stat.S_ISREG(mode):
-            raise ValueError(f"{path}: not a regular file, expected a TOML file")
-        file = os.fdopen(fd, "rb")
-    except BaseException:
-        os.close(fd)
-        raise
-    with file:
+    fd = open_regular(path, what=what, expected="a TOML file")
+    with os.fdopen(fd, "rb") as file:
         data = file.read(limit_bytes + 1)
     if len(data) > limit_bytes:
         raise ValueError(f"{path}: larger than {limit_bytes} bytes, too large for a {what} file")

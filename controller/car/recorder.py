@@ -28,6 +28,7 @@ from typing import Optional
 import numpy as np
 
 from controller.params import Params, save_params
+from controller.regularfile import open_regular
 from controller.runfolder import part_path
 from controller.runlog import CSV_NAME, MAX_FRAME_SIDE_PX, NPZ_NAME, PARAMS_NAME, write_frames
 from controller.telemetry import TelemetryRecord, TelemetryWriter, parse_telemetry
@@ -87,17 +88,9 @@ class RunRecorder:
 
 
 def _open_regular(path: Path, flags: int) -> int:
-    """A descriptor of ``path`` opened without following a symlink; ``ValueError`` unless it is a regular file."""
-    try:
-        fd = os.open(path, flags | os.O_NOFOLLOW | os.O_NONBLOCK)
-    except OSError as err:
-        if os.path.islink(path):
-            raise ValueError(f"{path}: a symlink; a run folder holds only regular files, refusing to follow it") from None
-        raise ValueError(f"{path}: cannot open ({err.strerror})") from None
-    if not stat.S_ISREG(os.fstat(fd).st_mode):
-        os.close(fd)
-        raise ValueError(f"{path}: not a regular file; refusing to touch it")
-    return fd
+    """A descriptor of the run folder's regular file ``path``, a symlink not followed (``open_regular``)."""
+    return open_regular(path, flags, what="run folder", expected="one of the run folder's regular files",
+                        follow_symlinks=False)
 
 
 def _check_regular(run_dir: Path, names: tuple[str, ...]) -> None:
