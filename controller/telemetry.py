@@ -176,6 +176,10 @@ def _kind(name: str, first_cell: str) -> str:
     return kind if kind in _PARSERS else "float"
 
 
+COLUMN_DTYPES: dict[str, np.dtype] = {name: np.dtype(_PARSERS[_kind(name, "")][1]) for name in COLUMNS}
+"""The array dtype of each controller column, as ``read_telemetry`` gives it (bool, int64, float64, object)."""
+
+
 def _parse(lines: Iterable[str], source: str) -> dict[str, np.ndarray]:
     """Columns of CSV lines, converted cell by cell as they are read (no copy of the text is kept)."""
     reader = csv.reader(lines)

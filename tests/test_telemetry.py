@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 from controller.follower import Follower
-from controller.telemetry import COLUMNS, TelemetryWriter, parse_telemetry, read_telemetry, records_to_columns
+from controller.telemetry import (
+    COLUMN_DTYPES, COLUMNS, TelemetryWriter, parse_telemetry, read_telemetry, records_to_columns,
+)
 
 
 def _records(n=20):
@@ -28,8 +30,9 @@ def test_round_trip_is_exact(tmp_path):
     assert tuple(cols)[: len(COLUMNS)] == COLUMNS and "true_range_m" in cols
     expected = records_to_columns(records)
     for name in COLUMNS:
-        assert cols[name].dtype == expected[name].dtype
+        assert cols[name].dtype == expected[name].dtype == COLUMN_DTYPES[name]
         assert np.array_equal(cols[name], expected[name]), name
+    assert COLUMN_DTYPES["frame"] == np.int64 and COLUMN_DTYPES["stop_reason"] == object
     assert np.array_equal(cols["frame"], np.arange(len(records)))
     for name in COLUMNS:  # every value comes back bit for bit
         assert [getattr(r, name) for r in records] == list(cols[name]), name

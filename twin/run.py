@@ -15,7 +15,7 @@ import json
 import math
 import tempfile
 import time
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import IO, Any, Mapping, Optional
 
@@ -25,7 +25,7 @@ from controller.follower import Command, Follower
 from controller.params import Params, preset
 from controller.runfolder import RunFolder
 from controller.runlog import NPZ_NAME, write_frames
-from controller.telemetry import TelemetryRecord, TelemetryWriter
+from controller.telemetry import COLUMN_DTYPES, TelemetryRecord, TelemetryWriter
 from twin.camera import CameraConfig, FrameClock, LoggedClock, OnboardCamera
 from twin.faults import FAULT_COLUMNS, FaultConfig, FaultInjector
 from twin.look import LookConfig, apply_look
@@ -193,13 +193,6 @@ def json_ready(summary: dict) -> dict:
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in summary.items()}
 
 
-def _dtype(type_name: str) -> type:
-    return {"bool": np.bool_, "int": np.int64, "str": np.object_}.get(type_name, np.float64)
-
-
-_RECORD_DTYPES = {f.name: _dtype(f.type) for f in fields(TelemetryRecord)}
-
-
 class _Columns:
     """The run's telemetry columns, grown in place: 8 bytes a value, not a Python object per frame.
 
@@ -208,7 +201,7 @@ class _Columns:
 
     def __init__(self, capacity: int = 1024) -> None:
         self.n = 0
-        self._arrays = {name: np.empty(capacity, dtype) for name, dtype in _RECORD_DTYPES.items()}
+        self._arrays = {name: np.empty(capacity, dtype) for name, dtype in COLUMN_DTYPES.items()}
 
     def add(self, record: TelemetryRecord, extra: Mapping[str, Any]) -> None:
         capacity = len(self._arrays["t_s"])
@@ -216,7 +209,7 @@ class _Columns:
             self._arrays.update({name: np.empty(capacity, np.asarray(v).dtype) for name, v in extra.items()})
         elif self.n == capacity:
             self._arrays = {k: np.resize(a, 2 * capacity) for k, a in self._arrays.items()}
-        for name in _RECORD_DTYPES:
+        for name in COLUMN_DTYPES:
             self._arrays[name][self.n] = getattr(record, name)
         for name, value in extra.items():
             self._arrays[name][self.n] = value
