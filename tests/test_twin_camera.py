@@ -11,7 +11,7 @@ from controller.params import preset
 from controller.perception import detect
 from tests.conftest import REPO
 from twin.camera import CameraConfig, FrameClock, OnboardCamera
-from twin.physics import Pose2D, TwinPhysics
+from twin.physics import Pose2D, TwinPhysics, is_shared_model
 from twin.world import WorldOptions
 
 PAPER = preset("paper")
@@ -201,3 +201,38 @@ def test_a_logged_clock_gives_the_logged_times_then_none():
     for bad in ([], [0.1, 0.1], [-0.1, 0.2], [0.1, float("nan")]):
         with pytest.raises(ValueError, match="frame times"):
             LoggedClock(bad)
+
+
+def test_renderers_of_a_model_no_later_run_shares_are_closed_not_pooled():
+    """A look's own model (``own_model``) dies with its run: its renderer must not wait in the pool, where
+    no later camera can take it, holding a GL context and the model."""
+    from twin import camera as camera_module
+    from twin.look import LookConfig
+    from twin.run import RunConfig, run
+    from twin.scenarios import get_scenario
+
+    own = TwinPhysics.from_world(own_model=True)
+    cam = OnboardCamera(own.model.ptr, CameraConfig(), np.random.default_rng(0))
+    renderer = cam._renderer
+    cam.close()
+    assert all(entry[0] is not own.model.ptr for entry in camera_module._idle_renderers)
+    assert renderer._gl_context is None  # closed, its GL context freed
+    run(RunConfig(get_scenario("straight"), duration_s=0.3, look=LookConfig(light_level=0.5)))
+    assert all(is_shared_model(entry[0]) for entry in camera_module._idle_renderers)
+
+
+def test_idle_renderers_of_a_world_dropped_from_the_cache_are_closed(monkeypatch):
+    from twin import camera as camera_module
+    from twin import physics as physics_module
+
+    confusers = TwinPhysics.from_world(WorldOptions(confusers=True))
+    cam = OnboardCamera(confusers.model.ptr, CameraConfig(), np.random.default_rng(0))
+    renderer = cam._renderer
+    cam.close()
+    assert any(entry[3] is renderer for entry in camera_module._idle_renderers)  # pooled while cached
+    monkeypatch.setattr(physics_module, "WORLD_CACHE_SIZE", 1)
+    penlight = TwinPhysics.from_world(WorldOptions(penlight=True))  # drops every other world
+    assert not is_shared_model(confusers.model.ptr)
+    OnboardCamera(penlight.model.ptr, CameraConfig(), np.random.default_rng(0)).close()
+    assert all(entry[3] is not renderer for entry in camera_module._idle_renderers)
+    assert renderer._gl_context is None

@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 
 from twin.gl import NoGLBackend, require_rendering
+from twin.physics import is_shared_model
 
 CAMERA = "follower/onboard"
 FOLLOWER_GROUP = 2
@@ -185,8 +186,16 @@ def take_renderer(model: mujoco.MjModel, height_px: int, width_px: int) -> mujoc
 
 
 def give_back_renderer(model: mujoco.MjModel, renderer: mujoco.Renderer) -> None:
-    """Keep ``renderer`` for the next camera on ``model`` (``TwinPhysics.from_world`` shares a world's
-    model between runs); the longest idle one is closed beyond ``RENDERER_POOL_SIZE``."""
+    """Keep ``renderer`` for the next camera on ``model`` when later runs share that model (a cached
+    world's, ``twin.physics.is_shared_model``), else close it: a look's own model dies with its run.
+    Idle renderers of worlds dropped from the cache are closed too, and the longest idle one beyond
+    ``RENDERER_POOL_SIZE``."""
+    for entry in [entry for entry in _idle_renderers if not is_shared_model(entry[0])]:
+        _idle_renderers.remove(entry)
+        entry[3].close()
+    if not is_shared_model(model):
+        renderer.close()
+        return
     _idle_renderers.append((model, renderer.height, renderer.width, renderer))
     while len(_idle_renderers) > RENDERER_POOL_SIZE:
         _idle_renderers.pop(0)[3].close()
@@ -254,5 +263,5 @@ class OnboardCamera:
         self._settled = False
 
     def close(self) -> None:
-        """Hand the renderer back for the next camera on the same model."""
+        """Hand the renderer back for the next camera on the same model (``give_back_renderer``)."""
         give_back_renderer(self._model, self._renderer)
