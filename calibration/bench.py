@@ -1,8 +1,11 @@
-"""The calibration's benchmark: wall time and twin evaluations of ``twin calibrate``.
+"""The calibration's benchmark: wall time and twin evaluations of ``twin calibrate``, and the twin's
+open-loop runs against Section III's measurements (``measurements_2019.toml``).
 
     python -m calibration.bench
 
-The issue's goal is under 60 s of wall time for the default calibration on this machine.
+The goal is under 60 s of wall time for the default calibration on this machine. The open-loop
+rows measure each straight run and spin of the measurements file with the supply solved every
+``SUPPLY_BLOCK_STEPS`` and, as before blocks, every step: the two must agree within 0.5 %.
 """
 from __future__ import annotations
 
@@ -11,10 +14,13 @@ import dataclasses
 from twin.gl import choose_backend
 
 choose_backend()  # a program: the OpenGL backend before MuJoCo loads
-from calibration.calibrate import MAX_EVALUATIONS, calibrate
-from calibration.measurements import load_measurements
-from controller.params import preset
-from twin.physics_params import FollowerPhysics, model_physics
+from calibration.calibrate import MAX_EVALUATIONS, calibrate  # noqa: E402
+from calibration.measurements import Measurements, load_measurements  # noqa: E402
+from controller.params import preset  # noqa: E402
+from twin.bench_table import table_head, table_row  # noqa: E402
+from twin.open_loop import measure_motion  # noqa: E402
+from twin.physics import SUPPLY_BLOCK_STEPS, TwinPhysics  # noqa: E402
+from twin.physics_params import FollowerPhysics, model_physics  # noqa: E402
 
 GOAL_S = 60.0
 
@@ -31,20 +37,37 @@ def starts() -> list[tuple[str, FollowerPhysics]]:
     return [("from the model's defaults", defaults), ("from a start 15 % / 2x off", far)]
 
 
-def _row(label: str, value: str, target: str) -> str:
-    return f"| {label:<40} | {value:>26} | {target:<16} |"
+def open_loop_rows(measurements: Measurements) -> list[tuple[str, str, float, float]]:
+    """Section III's open-loop runs on the model's twin: (label, measured, with supply blocks, every step)."""
+    runs = [(f"speed at duty {s.duty:g}", s.duty, s.duty, "speed_mps",
+             f"{s.speed_mps:g} +- {s.sigma_mps:g} m/s") for s in measurements.straight]
+    runs += [(f"spin, left {s.duty_left:g} / right {s.duty_right:g} (CCW +)", s.duty_left, s.duty_right,
+              "yaw_rate_dps", f"{s.yaw_rate_dps:g} +- {s.sigma_dps:g} deg/s") for s in measurements.spin]
+    physics = TwinPhysics.from_world()
+    rows = []
+    for label, left, right, what, measured in runs:
+        physics.set_supply_block_steps(SUPPLY_BLOCK_STEPS)
+        new = getattr(measure_motion(physics, left, right), what)
+        physics.set_supply_block_steps(1)
+        rows.append((label, measured, new, getattr(measure_motion(physics, left, right), what)))
+    physics.set_supply_block_steps(SUPPLY_BLOCK_STEPS)
+    return rows
 
 
 def main() -> None:
     """Print the benchmark table."""
     measurements = load_measurements()
-    lines = [_row("twin calibrate (Section III defaults)", "wall s, evaluations, rows", "target"),
-             _row("-" * 40, "-" * 26, "-" * 16)]
+    lines = table_head("twin calibrate (Section III defaults)", "evaluations, rows within")
     for label, start in starts():
         result = calibrate(measurements, preset("paper"), start)
         within = sum(row.within for row in result.rows)
-        value = f"{result.wall_s:.1f} s, {result.fit.evaluations}/{MAX_EVALUATIONS}, {within}/{len(result.rows)}"
-        lines.append(_row(label, value, f"< {GOAL_S:g} s"))
+        lines.append(table_row(label, f"{result.wall_s:.1f} s",
+                               f"{result.fit.evaluations}/{MAX_EVALUATIONS}, {within}/{len(result.rows)}",
+                               f"< {GOAL_S:g} s"))
+    lines += table_head("open loop against Section III (measured)", "supply solved every step")
+    for label, measured, new, old in open_loop_rows(measurements):
+        change = f"{100 * (new - old) / abs(old):+.3f} %" if abs(old) > 1e-6 else f"{new - old:+.4f}"
+        lines.append(table_row(f"  {label}", f"{new:.4f}", f"{old:.4f} ({change})", measured))
     print("\n".join(lines))
 
 

@@ -40,6 +40,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import spsolve
 
+from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
 from controller.params import PerceptionParams
 
 
@@ -54,7 +55,8 @@ class CameraGeometry:
     """Column of the optical axis, from the image's left edge."""
 
     @classmethod
-    def from_perception(cls, perception: PerceptionParams, width_px: int = 80, height_px: int = 60) -> "CameraGeometry":
+    def from_perception(cls, perception: PerceptionParams, width_px: int = FRAME_WIDTH_PX,
+                        height_px: int = FRAME_HEIGHT_PX) -> "CameraGeometry":
         """Eq. 13: the left edge at ``beta0_deg``, the right edge ``100 alpha_x_deg_per_pct`` further."""
         left = math.radians(perception.beta0_deg)
         right = math.radians(perception.beta0_deg + 100.0 * perception.alpha_x_deg_per_pct)

@@ -17,12 +17,10 @@ from controller.motion import rates
 from controller.params import SteeringParams
 from controller.steering import steer
 from twin.physics_params import FollowerPhysics
-from twin.open_loop import STILL_MPS, Motion, measure_motion
+from twin.open_loop import SETTLE_S, STILL_MPS, Motion, measure_motion
 from twin.physics import TwinPhysics
 from twin.world import WorldOptions
 
-SETTLE_S = 1.0
-"""From rest to steady motion: the wheels spin up in about 0.3 s, a spin settles within 1 s."""
 MEASURE_S = 1.5
 """The steady window, the stopwatch's."""
 CRUISE_RANGE_M = 10.0

@@ -16,11 +16,13 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from controller.follower import Follower
+from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
 from controller.params import preset
 from controller.perception import detect
 from controller.reference import plain_area_pct, plain_mask
 
-SIZES = ((80, 60), (160, 120), (320, 240), (640, 480))
+SIZES = tuple((k * FRAME_WIDTH_PX, k * FRAME_HEIGHT_PX) for k in (1, 2, 4, 8))
+"""The car's frame (80x60) and 2, 4 and 8 times it."""
 
 
 def synthetic_frame(width: int, height: int, seed: int = 0) -> np.ndarray:
@@ -91,7 +93,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m controller.bench", description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=7, help="batches per measurement (median taken)")
     args = ap.parse_args(argv)
-    print("controller: microseconds per frame (goal: detect >= 2x plain at 80x60, >= 8x at 320x240)")
+    print(f"controller: microseconds per frame (goal: detect >= 2x plain at {FRAME_WIDTH_PX}x{FRAME_HEIGHT_PX}, "
+          ">= 8x at 4 times that)")
     print(format_table(run(args.repeat)))
     return 0
 

@@ -33,6 +33,7 @@ from typing import Iterator, Optional
 
 import numpy as np
 
+from controller.frame_size import FRAME_SHAPE
 from controller.runfolder import check_complete, part_path
 from controller.telemetry import read_telemetry
 
@@ -53,9 +54,8 @@ LOG2019_COLUMNS = {
 """The 2019 car's column -> this project's column."""
 
 CSV_NAME, NPZ_NAME, PARAMS_NAME = "telemetry.csv", "frames.npz", "params.toml"
-DEFAULT_FRAME_SHAPE = (60, 80)
 MAX_FRAME_SIDE_PX = 4096
-"""Largest frame height or width a run folder may hold (the car's camera gives 80x60)."""
+"""Largest frame height or width a run folder may hold (the car's camera gives ``controller.frame_size``'s 80x60)."""
 DEFLATE_MAX_RATIO = 1032
 """zlib's largest possible compression ratio: a member claiming more is forged."""
 _LOCAL_HEADER = struct.Struct("<4s22xHH")
@@ -261,8 +261,8 @@ class RecordedRun:
 
     @property
     def frame_shape(self) -> tuple[int, int]:
-        """(H, W) of the camera frames."""
-        return DEFAULT_FRAME_SHAPE if self.camera is None else self.camera.shape[1:3]
+        """(H, W) of the camera frames (``FRAME_SHAPE`` when the folder has none)."""
+        return FRAME_SHAPE if self.camera is None else self.camera.shape[1:3]
 
     @property
     def kalman_on(self) -> Optional[bool]:

@@ -4,7 +4,7 @@ import re
 
 import pytest
 
-from controller.car.config import CarParams, load_config
+from controller.car.config import CarParams, load_config, options_for
 from controller.params import preset
 
 
@@ -104,3 +104,23 @@ def test_every_car_field_declares_its_bound_or_kind_in_its_metadata():
 def test_absurd_car_values_are_out_of_their_bounds(tmp_path, table, message):
     with pytest.raises(ValueError, match=re.escape(message)):
         load_config(write(tmp_path, f"[car]\n{table}\n"))
+
+
+def test_the_devices_take_their_defaults_from_car_params_only():
+    """The 2019 car's pins, timings and frame size are stated once, in ``CarParams``."""
+    import inspect
+
+    from controller.car.camera import PiCamera, UsbCamera
+    from controller.car.drive import L293DDrive
+    from controller.car.panel import Panel
+    from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
+
+    car = CarParams()
+    for device in (L293DDrive, Panel):
+        defaults = {name: p.default for name, p in inspect.signature(device).parameters.items() if name != "pin_factory"}
+        assert defaults == options_for(device, car) and len(defaults) >= 7
+    for camera in (PiCamera, UsbCamera):
+        parameters = inspect.signature(camera).parameters
+        assert (parameters["width_px"].default, parameters["height_px"].default, parameters["rate_hz"].default) == (
+            car.camera_width_px, car.camera_height_px, car.camera_rate_hz)
+    assert (car.camera_width_px, car.camera_height_px) == (FRAME_WIDTH_PX, FRAME_HEIGHT_PX) == (80, 60)

@@ -1,4 +1,4 @@
-"""controller/car/safety.py through the main loop: every safe stop of issue 6, timed on the pins.
+"""controller/car/safety.py through the main loop: every safe stop it makes, timed on the pins.
 
 Each case checks that both PWM outputs went to 0 (and stayed there) within one loop
 period of the event, that the error LED is lit and that the log says why.

@@ -5,7 +5,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
 from models import MODELS_DIR
+from twin.camera import CameraConfig
+from twin.scenarios import START_RANGE_M, SCENARIOS, get_scenario
 from twin.physics_params import model_physics
 from twin.world import WorldOptions, build_world
 from twin.physics import TwinPhysics
@@ -86,7 +89,8 @@ def test_follower_steers_only_through_its_wheel_motors(follower):
 
 def test_camera_is_80x60_with_the_reports_azimuth_span(follower):
     cam = follower.camera("onboard")
-    assert tuple(follower.cam_resolution[cam.id]) == (80, 60)
+    frame = (CameraConfig().width_px, CameraConfig().height_px)  # what the twin renders
+    assert tuple(follower.cam_resolution[cam.id]) == frame == (FRAME_WIDTH_PX, FRAME_HEIGHT_PX) == (80, 60)
     fx, _, cx, _ = follower.cam_intrinsic[cam.id]
     pixel_m = follower.cam_sensorsize[cam.id][0] / 80
     f_px, offset_px = fx / pixel_m, cx / pixel_m
@@ -97,7 +101,7 @@ def test_camera_is_80x60_with_the_reports_azimuth_span(follower):
     assert right - left == pytest.approx(49.5, abs=0.1)
 
 
-def test_world_options_are_the_issues(world):
+def test_world_options_are_2_ms_elliptic_and_without_shadows(world):
     m = world.model.ptr
     assert m.opt.timestep <= 0.002
     assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
@@ -140,3 +144,27 @@ def test_scene_xml_names_what_the_twin_composes():
         both_balls = {"truck/ball_green"}  # scene.xml shows both fiducials; the twin keeps the one in use
         assert _names(scene, kind, getattr(scene, count)) - both_balls == _names(composed, kind, getattr(composed, count))
     assert scene.opt.cone == composed.opt.cone and scene.opt.timestep == composed.opt.timestep
+
+
+def test_scene_xml_starts_where_the_circle_scenario_does():
+    """scene.xml (for people, in the viewer) copies the circle's start; twin/scenarios.py is its home."""
+    scene = mujoco.MjModel.from_xml_path(str(MODELS_DIR / "scene.xml"))
+    circle = get_scenario("circle")
+    follower, truck = scene.body("follower/chassis").pos, scene.body("truck/").pos
+    assert follower[:2] == pytest.approx([circle.follower_start.x_m, circle.follower_start.y_m], abs=1e-9)
+    assert truck[:2] == pytest.approx([circle.leader_start.x_m, circle.leader_start.y_m], abs=1e-9)
+    assert circle.follower_start.yaw_deg == circle.leader_start.yaw_deg == 0.0  # both frames unrotated
+
+
+@pytest.mark.parametrize("name", [n for n, s in SCENARIOS.items() if s.start is None])
+def test_every_scenario_starts_with_the_ball_start_range_ahead_of_the_camera(world, name):
+    """The offsets ``follower_start`` reads from the models put the ball where the filter expects it."""
+    scenario = get_scenario(name)
+    world.reset()
+    world.place_follower(scenario.follower_start)
+    world.place_leader(scenario.leader_start)
+    world.sync_kinematics()
+    range_m, angle_deg = world.true_range_angle()
+    camera, ball = world.camera_position(), world.ball_position()
+    assert math.hypot(*(ball - camera)[:2]) == pytest.approx(START_RANGE_M, abs=1e-9)  # on the floor plan
+    assert angle_deg == pytest.approx(0.0, abs=1e-6) and range_m > START_RANGE_M

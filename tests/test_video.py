@@ -16,7 +16,7 @@ def test_upscale_is_nearest_neighbour():
     assert big.shape == (12, 16) and np.array_equal(big[::4, ::4], img) and np.array_equal(big[3, 3], img[0, 0])
 
 
-def test_text_lines_say_what_the_issue_lists():
+def test_text_lines_say_what_the_overlay_lists():
     text = "\n".join(text_lines(ROW, 10.0))
     for needle in ("frame 3", "t 0.30 s", "10.0 Hz", "L 0.50", "R 1.00", "visible yes", "coasting no",
                    "0.70 m", "0.72 m", "area 20 px", "true: 0.69 m"):

@@ -30,22 +30,15 @@ from controller.follower import Follower  # noqa: E402
 from controller.params import preset  # noqa: E402
 from twin import gl  # noqa: E402
 from twin.camera import CameraConfig, OnboardCamera, give_back_renderer, take_renderer  # noqa: E402
+from twin.bench_table import table_head, table_row  # noqa: E402
 from twin.run import ClosedLoop, RunConfig, run  # noqa: E402
 from twin.scenarios import get_scenario  # noqa: E402
-from twin.open_loop import measure_motion  # noqa: E402
 from twin.physics import SUPPLY_BLOCK_STEPS, Pose2D, TwinPhysics  # noqa: E402
 from twin.world import WorldOptions, build_world  # noqa: E402
 
 CIRCLE_HZ = 15.0
 REPEATS = 3
 PHYSICS_S = 10.0
-MOTION_TARGETS = (  # (label, duty_left, duty_right, what, target, tolerance) from Section III
-    ("speed at duty 1.0", 1.0, 1.0, "speed_mps", 0.52, 0.10),
-    ("speed at duty 0.6", 0.6, 0.6, "speed_mps", 0.31, 0.10),
-    ("speed at duty 0.55 (dead band)", 0.55, 0.55, "speed_mps", 0.0, None),
-    ("spin, right 1.0 / left 0 (CCW)", 0.0, 1.0, "yaw_rate_dps", 130.0, 0.15),
-    ("spin, left 1.0 / right 0 (CW)", 1.0, 0.0, "yaw_rate_dps", -134.0, 0.15),
-)
 SOLVERS = {mujoco.mjtSolver.mjSOL_NEWTON: "Newton", mujoco.mjtSolver.mjSOL_CG: "CG", mujoco.mjtSolver.mjSOL_PGS: "PGS"}
 """The solvers timed per step on the same circle (``models/arena/room.xml`` picks one)."""
 
@@ -97,10 +90,11 @@ def model_solver() -> str:
 
 
 def frame_costs_ms(frames: int = 300) -> tuple[float, float]:
-    """Median milliseconds per 80x60 frame: rendered and exposed; the controller's step on it."""
+    """Median milliseconds per frame (``CameraConfig``'s 80x60): rendered and exposed; the controller's step on it."""
     physics = TwinPhysics.from_world()
-    physics.place_follower(Pose2D(-0.59, -1.1, 0.0))
-    physics.place_leader(Pose2D(0.3, -1.1, 0.0))
+    circle = get_scenario("circle")
+    physics.place_follower(circle.follower_start)
+    physics.place_leader(circle.leader_start)
     physics.sync_kinematics()
     camera = OnboardCamera(physics.model.ptr, CameraConfig(), np.random.default_rng(0))
     follower = Follower(preset("paper"))
@@ -119,7 +113,7 @@ def frame_costs_ms(frames: int = 300) -> tuple[float, float]:
 
 
 def circle_config() -> RunConfig:
-    """The 30 s circle at 80x60 and CIRCLE_HZ, filter on."""
+    """The 30 s circle at CIRCLE_HZ, filter on."""
     return RunConfig(get_scenario("circle"), preset("paper"), CameraConfig(rate_hz=CIRCLE_HZ))
 
 
@@ -164,8 +158,9 @@ def start_up_costs_s() -> dict[str, float]:
     costs["cached world"] = _best_s(lambda: TwinPhysics.from_world(options))
     physics = TwinPhysics.from_world(options)
     model = physics.model.ptr
-    costs["new renderer"] = _best_s(lambda: mujoco.Renderer(model, 60, 80).close())
-    costs["pooled renderer"] = _best_s(lambda: give_back_renderer(model, take_renderer(model, 60, 80)))
+    size = (CameraConfig().height_px, CameraConfig().width_px)
+    costs["new renderer"] = _best_s(lambda: mujoco.Renderer(model, *size).close())
+    costs["pooled renderer"] = _best_s(lambda: give_back_renderer(model, take_renderer(model, *size)))
     return costs
 
 
@@ -195,24 +190,6 @@ def process_costs_s() -> dict[str, float]:
     return costs
 
 
-def motion_rows() -> list[tuple[str, str, float, float]]:
-    """Section III's open-loop numbers: (label, Section III, with supply blocks, the previous stepping)."""
-    physics = TwinPhysics.from_world()
-    rows = []
-    for label, left, right, what, target, tolerance in MOTION_TARGETS:
-        unit = "m/s" if what == "speed_mps" else "deg/s"
-        goal = f"{target:g} {unit}" + (f" +-{100 * tolerance:.0f} %" if tolerance else " (no motion)")
-        physics.set_supply_block_steps(SUPPLY_BLOCK_STEPS)
-        new = getattr(measure_motion(physics, left, right), what)
-        physics.set_supply_block_steps(1)
-        rows.append((label, goal, new, getattr(measure_motion(physics, left, right), what)))
-    return rows
-
-
-def _row(label: str, value: str, reference: str, target: str) -> str:
-    return f"| {label:<46} | {value:>13} | {reference:<30} | {target:<24} |"
-
-
 def _x(seconds: float, simulated_s: float) -> str:
     return f"{simulated_s / seconds:.0f}x"
 
@@ -221,6 +198,7 @@ def main() -> None:
     """Print the benchmark table."""
     config = circle_config()
     duration_s = config.run_duration_s
+    frame = f"{config.camera.width_px}x{config.camera.height_px}"
     closed = max(run(config).summary["realtime_factor"] for _ in range(REPEATS))
     new_s, frames, loop_parts_s = min((frame_loop_s(config, SUPPLY_BLOCK_STEPS) for _ in range(REPEATS)),
                                       key=lambda result: result[0])
@@ -238,44 +216,40 @@ def main() -> None:
     solver = model_solver()
     glue_us = step_us["advance"] - step_us["mj_step"] - step_us["supply"] / SUPPLY_BLOCK_STEPS
     lines = [
-        _row("twin (best of 3; 2 ms steps)", "value", "previous / floor", "target"),
-        _row("-" * 46, "-" * 13, "-" * 30, "-" * 24),
-        _row(f"closed loop, 30 s circle, 80x60, {CIRCLE_HZ:g} Hz, run()", f"{closed:.0f}x", "", "100x real time"),
-        _row(f"  frame loop ({frames} frames)", _x(new_s, duration_s),
+        *table_head("twin (best of 3; 2 ms steps)", "previous / floor"),
+        table_row(f"closed loop, 30 s circle, {frame}, {CIRCLE_HZ:g} Hz, run()", f"{closed:.0f}x", "", "100x real time"),
+        table_row(f"  frame loop ({frames} frames)", _x(new_s, duration_s),
              f"{_x(old_s, duration_s)} previous; floor {_x(floor_s, duration_s)}", ""),
-        *(_row(f"    {name}", f"{1e3 * seconds:.0f} ms", f"{100 * seconds / new_s:.0f} % of the loop", "")
+        *(table_row(f"    {name}", f"{1e3 * seconds:.0f} ms", f"{100 * seconds / new_s:.0f} % of the loop", "")
           for name, seconds in loop_parts_s.items()),
-        _row("      of the physics: mj_step alone", f"{1e3 * mujoco_s:.0f} ms", "", ""),
-        _row("physics only (advance, circling)", _x(step_us["advance"] * 1e-6, 0.002),
+        table_row("      of the physics: mj_step alone", f"{1e3 * mujoco_s:.0f} ms", "", ""),
+        table_row("physics only (advance, circling)", _x(step_us["advance"] * 1e-6, 0.002),
              f"{_x(step_us['advance, previous'] * 1e-6, 0.002)} previous; floor "
              f"{_x(step_us['mj_step'] * 1e-6, 0.002)}", ""),
-        _row(f"  per step: MuJoCo (mj_step alone, {solver})", f"{step_us['mj_step']:.1f} us", "its own floor", ""),
-        _row(f"  per step: supply (a solve / {SUPPLY_BLOCK_STEPS} steps)", f"{step_us['supply'] / SUPPLY_BLOCK_STEPS:.2f} us",
+        table_row(f"  per step: MuJoCo (mj_step alone, {solver})", f"{step_us['mj_step']:.1f} us", "its own floor", ""),
+        table_row(f"  per step: supply (a solve / {SUPPLY_BLOCK_STEPS} steps)", f"{step_us['supply'] / SUPPLY_BLOCK_STEPS:.2f} us",
              f"{step_us['supply']:.1f} us per step previous", ""),
-        _row("  per step: Python glue", f"{glue_us:.2f} us",
+        table_row("  per step: Python glue", f"{glue_us:.2f} us",
              f"{step_us['advance, previous'] - step_us['mj_step'] - step_us['supply']:.1f} us previous", ""),
-        *(_row(f"  mj_step with solver {name} (the model's: {solver})", f"{step_us[key]:.1f} us",
+        *(table_row(f"  mj_step with solver {name} (the model's: {solver})", f"{step_us[key]:.1f} us",
                f"{step_us[key] / step_us['mj_step']:.2f} x {solver}", "")
           for name in SOLVERS.values() if (key := f"mj_step {name}") in step_us),
-        _row("render + exposure, 80x60", f"{render_ms:.2f} ms", "", ""),
-        _row("controller step (paper preset)", f"{control_ms:.2f} ms", "", ""),
-        _row("GL choice, MUJOCO_GL unset (in-process EGL)", f"{1e3 * start['egl check']:.0f} ms",
+        table_row(f"render + exposure, {frame}", f"{render_ms:.2f} ms", "", ""),
+        table_row("controller step (paper preset)", f"{control_ms:.2f} ms", "", ""),
+        table_row("GL choice, MUJOCO_GL unset (in-process EGL)", f"{1e3 * start['egl check']:.0f} ms",
              f"{1e3 * start['egl probe child']:.0f} ms probe child previous", "0 ms when MUJOCO_GL set"),
-        _row("world: first compile / cached", f"{1e3 * start['cached world']:.0f} ms",
+        table_row("world: first compile / cached", f"{1e3 * start['cached world']:.0f} ms",
              f"{1e3 * start['compile world']:.0f} ms compiled", ""),
-        _row("renderer: pooled / new", f"{1e3 * start['pooled renderer']:.1f} ms",
+        table_row("renderer: pooled / new", f"{1e3 * start['pooled renderer']:.1f} ms",
              f"{1e3 * start['new renderer']:.0f} ms new", ""),
-        _row("process: python -c pass / import twin", f"{process['import twin']:.2f} s",
+        table_row("process: python -c pass / import twin", f"{process['import twin']:.2f} s",
              f"{process['python']:.2f} s python alone", ""),
-        _row("process: import twin.run", f"{process['import twin.run']:.2f} s",
+        table_row("process: import twin.run", f"{process['import twin.run']:.2f} s",
              f"mujoco {process['import mujoco']:.2f} s, filterpy {process['import filterpy']:.2f} s", ""),
-        _row("process: twin --help", f"{process['twin --help']:.2f} s", "", "0.3 s"),
-        _row(f"process: twin run circle --quiet ({sim_s:g} s, 10 Hz)", f"{run_s:.2f} s = {_x(run_s, sim_s)}",
+        table_row("process: twin --help", f"{process['twin --help']:.2f} s", "", "0.3 s"),
+        table_row(f"process: twin run circle --quiet ({sim_s:g} s, 10 Hz)", f"{run_s:.2f} s = {_x(run_s, sim_s)}",
              f"loop {loop_s:.2f} s, start-up {run_s - loop_s:.2f} s", "<= 0.75 s (40x)"),
     ]
-    for label, goal, new, old in motion_rows():
-        change = f"{100 * (new - old) / abs(old):+.3f} %" if abs(old) > 1e-6 else f"{new - old:+.4f}"
-        lines.append(_row(f"open loop: {label}", f"{new:.4f}", f"{old:.4f} previous ({change})", goal))
     print("\n".join(lines))
 
 

@@ -22,6 +22,7 @@ import cv2
 import mujoco
 import numpy as np
 
+from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
 from twin.gl import NoGLBackend, require_rendering
 from twin.physics import is_shared_model
 
@@ -56,8 +57,8 @@ class CameraConfig:
     """Standard deviation of the frame interval (the recorded runs: 0.020 and 0.021 s)."""
     latency_s: float = 0.1
     """Capture-to-command latency: the duties of a frame reach the motors this much later."""
-    width_px: int = 80
-    height_px: int = 60
+    width_px: int = FRAME_WIDTH_PX
+    height_px: int = FRAME_HEIGHT_PX
     supersample: int = 1
     """Render this many times larger and average blocks, as the sensor bins its pixels (2 costs
     about 0.3 ms more per frame; the frame statistics barely change)."""

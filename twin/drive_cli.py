@@ -25,12 +25,11 @@ MIN_DRIVE_S = 1.0
 """Shorter, and the window after the settle is start-up, not steady motion."""
 MAX_DRIVE_S = 10.0
 """Top speed (0.52 m/s) for this long still stops short of the east wall."""
-DRIVE_SETTLE_S = 1.5
 
 
 def _drive(args: argparse.Namespace) -> int:
     from twin.physics_params import load_physics, model_physics
-    from twin.open_loop import measure_motion
+    from twin.open_loop import SETTLE_S, measure_motion
     from twin.physics import TwinPhysics
     from twin.world import WorldOptions
 
@@ -42,7 +41,7 @@ def _drive(args: argparse.Namespace) -> int:
         raise ValueError(f"--duration: must be in [{MIN_DRIVE_S:g}, {MAX_DRIVE_S:g}] s, got {args.duration!r}")
     physics = load_physics(args.params) if args.params is not None else model_physics()
     twin = TwinPhysics.from_world(WorldOptions(physics=physics))
-    settle_s = min(DRIVE_SETTLE_S, args.duration / 2)
+    settle_s = min(SETTLE_S, args.duration / 2)
     for start in DRIVE_STARTS:
         motion = measure_motion(twin, args.duty_left, args.duty_right, settle_s=settle_s,
                                 measure_s=args.duration - settle_s, start=start)
@@ -78,6 +77,6 @@ def add_drive(subparsers: argparse._SubParsersAction) -> None:
     drive.add_argument("--duty-right", type=float, required=True, help="PWM duty of the right wheels, 0-1")
     drive.add_argument("--duration", type=float, default=3.5,
                        help=f"simulated seconds from rest (default 3.5, at most {MAX_DRIVE_S:g}); "
-                            f"the first {DRIVE_SETTLE_S:g} s (at most half) settle")
+                            "the car settles first (twin.open_loop.SETTLE_S, at most half of it), then is measured")
     drive.add_argument("--params", type=Path, help="params file whose [twin] table sets the car's physics")
     drive.set_defaults(handler=_drive)

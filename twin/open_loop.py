@@ -12,6 +12,9 @@ from twin.pose import ORIGIN
 STILL_MPS, STILL_DPS = 0.005, 0.5
 """Slower than this, in speed and in yaw rate, a car stands still (Section III's "no motion" below the
 dead band, as ``twin drive`` and the calibration judge it)."""
+SETTLE_S = 1.0
+"""From rest to steady motion, before the stopwatch starts: the wheels spin up in about 0.3 s, a spin
+settles within 1 s (``twin drive``, the calibration's runs)."""
 
 
 @dataclass(frozen=True)
@@ -33,10 +36,8 @@ class Motion:
         return math.inf if abs(yaw_rate) < 1e-9 else self.speed_mps / yaw_rate
 
 
-
-
 def measure_motion(physics: TwinPhysics, duty_left: float, duty_right: float,
-                   *, settle_s: float = 1.5, measure_s: float = 2.0, start: Pose2D = ORIGIN) -> Motion:
+                   *, settle_s: float = SETTLE_S, measure_s: float = 2.0, start: Pose2D = ORIGIN) -> Motion:
     """Start from rest at ``start``, hold the duties, and measure after ``settle_s`` for ``measure_s``."""
     physics.reset()
     physics.place_leader(Pose2D(-2.5, -2.0, 0.0))

@@ -21,8 +21,6 @@ if TYPE_CHECKING:
 
 START_RANGE_M = 0.75
 """Camera-to-ball range at the start (the filter assumes 1 m, Section V step 6)."""
-_CAMERA_AHEAD_M = 0.121   # models/follower/follower.xml: camera 12.1 cm ahead of the chassis centre
-_BALL_BEHIND_M = 0.02     # models/leader/truck.xml: ball 2 cm behind the truck's centre
 
 
 @dataclass(frozen=True)
@@ -65,8 +63,11 @@ class Scenario:
         """``start``, or behind the leader, facing it, the ball START_RANGE_M ahead of the camera."""
         if self.start is not None:
             return self.start
+        from twin.world import camera_and_ball_offsets_m  # the models' numbers (12.1 and 2 cm)
+
+        camera_ahead_m, ball_behind_m = camera_and_ball_offsets_m()
         yaw = math.radians(self.leader_start.yaw_deg)
-        back = START_RANGE_M + _CAMERA_AHEAD_M + _BALL_BEHIND_M
+        back = START_RANGE_M + camera_ahead_m + ball_behind_m
         return Pose2D(self.leader_start.x_m - back * math.cos(yaw),
                       self.leader_start.y_m - back * math.sin(yaw), self.leader_start.yaw_deg)
 

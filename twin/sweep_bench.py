@@ -14,7 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from twin.bench import _row
+from twin.bench_table import table_head, table_row
 from twin.results import CSV_NAME, read_results, reproducible
 from twin.sweep import run_sweep
 from twin.sweep_spec import load_spec
@@ -68,19 +68,19 @@ def main(argv: list[str] | None = None) -> None:
         (one, one_dir), (two, two_dir) = (min(runs[w], key=lambda r: r[0].wall_s) for w in (1, 2))
         _killed_and_resumed(spec_path, Path(tmp) / "killed")
         same = reproducible(read_results(Path(tmp) / "killed")) == reproducible(read_results(two_dir))
-        lines = [_row("sweep", "value", "same run", "target"), _row("-" * 46, "-" * 13, "-" * 30, "-" * 24),
-                 _row(f"{CELLS} cells ({CELL_S:g} s left turn), 1 worker, best of {REPEATS}", f"{one.wall_s:.1f} s", "", ""),
-                 _row(f"{CELLS} cells, 2 workers", f"{two.wall_s:.1f} s", "", ""),
-                 _row("speed-up, 2 workers against 1", f"{one.wall_s / two.wall_s:.2f}x", "1 worker", ">= 1.8x on 2 cores"),
-                 _row("Ray and actors start-up, 1 / 2 workers", f"{one.ray_start_s:.1f} / {two.ray_start_s:.1f} s", "", ""),
-                 _row("closed loop per cell, 1 / 2 workers (machine load)",
+        lines = [*table_head("sweep", "same run"),
+                 table_row(f"{CELLS} cells ({CELL_S:g} s left turn), 1 worker, best of {REPEATS}", f"{one.wall_s:.1f} s", "", ""),
+                 table_row(f"{CELLS} cells, 2 workers", f"{two.wall_s:.1f} s", "", ""),
+                 table_row("speed-up, 2 workers against 1", f"{one.wall_s / two.wall_s:.2f}x", "1 worker", ">= 1.8x on 2 cores"),
+                 table_row("Ray and actors start-up, 1 / 2 workers", f"{one.ray_start_s:.1f} / {two.ray_start_s:.1f} s", "", ""),
+                 table_row("closed loop per cell, 1 / 2 workers (machine load)",
                       f"{_mean_loop_s(one_dir):.2f} / {_mean_loop_s(two_dir):.2f} s", "",
                       "equal when 2 cores are free"),
-                 _row(f"kill -9 after {KILL_AFTER} rows, --resume: same table", "yes" if same else "NO", "uninterrupted", "yes")]
+                 table_row(f"kill -9 after {KILL_AFTER} rows, --resume: same table", "yes" if same else "NO", "uninterrupted", "yes")]
         if "--fig5" in argv:
             start = time.perf_counter()
             fig5 = run_sweep(load_spec(FIG5_SPEC), Path(tmp) / "fig5")
-            lines.append(_row(f"fig5 claims spec, {fig5.cells} runs, {fig5.workers} workers",
+            lines.append(table_row(f"fig5 claims spec, {fig5.cells} runs, {fig5.workers} workers",
                               f"{time.perf_counter() - start:.0f} s", "", "< 600 s"))
     print("\n".join(lines))
 

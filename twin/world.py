@@ -10,6 +10,7 @@ params file) are written into its MJCF before it is attached.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 from dm_control import mjcf
@@ -39,6 +40,15 @@ class WorldOptions:
     def __post_init__(self) -> None:
         if self.ball not in BALLS:
             raise ValueError(f"ball: must be one of {list(BALLS)}, got {self.ball!r}")
+
+
+@functools.lru_cache(maxsize=1)
+def camera_and_ball_offsets_m() -> tuple[float, float]:
+    """How far the onboard camera sits ahead of the follower's origin, and the ball's centre behind the
+    truck's, along their headings: read from ``follower.xml`` and ``truck.xml``."""
+    camera = parse_follower().find("camera", "onboard")
+    ball = mjcf.from_path(str(TRUCK_XML)).find("site", "ball_center")
+    return float(camera.pos[0]), float(-ball.pos[0])
 
 
 def _remove(model: mjcf.RootElement, namespace: str, name: str) -> None:

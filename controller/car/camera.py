@@ -18,6 +18,8 @@ from controller.car.config import CarParams
 from controller.car.deps import require
 from controller.runlog import load_run
 
+_CAR = CarParams()
+"""The device defaults: ``CarParams``' (the 2019 car's)."""
 PACES = ("fast", "recorded")
 """How a recorded run plays: as fast as the loop takes frames, or at the logged times."""
 
@@ -95,8 +97,8 @@ class PiCamera:
     Not tested here: there is no camera on the test machine.
     """
 
-    def __init__(self, *, width_px: int = 80, height_px: int = 60, rate_hz: float = 30.0,
-                 camera_num: int = 0) -> None:
+    def __init__(self, *, width_px: int = _CAR.camera_width_px, height_px: int = _CAR.camera_height_px,
+                 rate_hz: float = _CAR.camera_rate_hz, camera_num: int = 0) -> None:
         picamera2 = require("picamera2")
         self.width_px, self.height_px = width_px, height_px
         self._camera = picamera2.Picamera2(camera_num)
@@ -137,8 +139,8 @@ class UsbCamera:
     set to one frame so that the frame is fresh.
     """
 
-    def __init__(self, *, device: int | str = 0, width_px: int = 80, height_px: int = 60,
-                 rate_hz: float = 30.0) -> None:
+    def __init__(self, *, device: int | str = 0, width_px: int = _CAR.camera_width_px,
+                 height_px: int = _CAR.camera_height_px, rate_hz: float = _CAR.camera_rate_hz) -> None:
         self._cv2 = cv2 = require("cv2")
         self.width_px, self.height_px = width_px, height_px
         self.device = device

@@ -17,6 +17,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Callable, Optional
 
+from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
 from controller.params import (
     Params, check_fields, flag, integer, number, params_from_dict, replace_from_table, words,
 )
@@ -81,9 +82,9 @@ class CarParams:
     """The shutdown command is killed, and the failure logged, when it has not ended after this long."""
     turn_led_min_duty_diff: float = number(0.05, "duty", 0, 1, "Section III")
     """A turn signal lights when the two duties differ by more than this."""
-    camera_width_px: int = integer(80, "px", 1, 4096, "Section V")
-    """Frame width delivered to the controller (the report's 80x60, Section V)."""
-    camera_height_px: int = integer(60, "px", 1, 4096, "Section V")
+    camera_width_px: int = integer(FRAME_WIDTH_PX, "px", 1, 4096, "Section V")
+    """Frame width delivered to the controller (the report's 80x60, Section V: ``controller.frame_size``)."""
+    camera_height_px: int = integer(FRAME_HEIGHT_PX, "px", 1, 4096, "Section V")
     """Frame height delivered to the controller."""
     camera_rate_hz: float = number(30.0, "Hz", 0, 1000, "Section V", low_open=True)
     """Fixed sensor frame rate; above the loop's 10-15 Hz so the loop, not the camera, sets the pace."""

@@ -7,6 +7,9 @@ from typing import Any
 from controller.car.config import CarParams, options_for
 from controller.car.deps import require
 
+_CAR = CarParams()
+"""The pins' defaults: ``CarParams``' (the 2019 car's wiring)."""
+
 
 class DutyOutOfRange(ValueError):
     """A duty outside [0, 1] or NaN was commanded; both motors were stopped instead."""
@@ -65,10 +68,10 @@ class L293DDrive:
     >>> drive.close()
     """
 
-    def __init__(self, *, left_pwm_pin: int = 12, right_pwm_pin: int = 13,
-                 left_forward_pin: int = 6, left_backward_pin: int = 22,
-                 right_forward_pin: int = 23, right_backward_pin: int = 24,
-                 pwm_frequency_hz: float = 100.0, pin_factory: Any = None) -> None:
+    def __init__(self, *, left_pwm_pin: int = _CAR.left_pwm_pin, right_pwm_pin: int = _CAR.right_pwm_pin,
+                 left_forward_pin: int = _CAR.left_forward_pin, left_backward_pin: int = _CAR.left_backward_pin,
+                 right_forward_pin: int = _CAR.right_forward_pin, right_backward_pin: int = _CAR.right_backward_pin,
+                 pwm_frequency_hz: float = _CAR.pwm_frequency_hz, pin_factory: Any = None) -> None:
         gpiozero = require("gpiozero")
         self._left = _Side(gpiozero, left_pwm_pin, left_forward_pin, left_backward_pin,
                            pwm_frequency_hz, pin_factory)

@@ -6,6 +6,9 @@ from typing import Any, Callable, Optional
 from controller.car.config import CarParams, options_for
 from controller.car.deps import require
 
+_CAR = CarParams()
+"""The pins' and timings' defaults: ``CarParams``' (the 2019 car's)."""
+
 
 class Panel:
     """Five LEDs and two buttons.
@@ -23,11 +26,13 @@ class Panel:
     >>> panel.close()
     """
 
-    def __init__(self, *, left_turn_led_pin: int = 4, right_turn_led_pin: int = 9, error_led_pin: int = 5,
-                 ready_led_pin: int = 16, active_led_pin: int = 26, start_stop_button_pin: int = 21,
-                 shutdown_button_pin: int = 14, buttons_pull_up: bool = True, button_bounce_s: float = 0.05,
-                 long_press_s: float = 3.0, turn_led_min_duty_diff: float = 0.05,
-                 pin_factory: Any = None) -> None:
+    def __init__(self, *, left_turn_led_pin: int = _CAR.left_turn_led_pin,
+                 right_turn_led_pin: int = _CAR.right_turn_led_pin, error_led_pin: int = _CAR.error_led_pin,
+                 ready_led_pin: int = _CAR.ready_led_pin, active_led_pin: int = _CAR.active_led_pin,
+                 start_stop_button_pin: int = _CAR.start_stop_button_pin,
+                 shutdown_button_pin: int = _CAR.shutdown_button_pin, buttons_pull_up: bool = _CAR.buttons_pull_up,
+                 button_bounce_s: float = _CAR.button_bounce_s, long_press_s: float = _CAR.long_press_s,
+                 turn_led_min_duty_diff: float = _CAR.turn_led_min_duty_diff, pin_factory: Any = None) -> None:
         gpiozero = require("gpiozero")
         self._leds: list[Any] = []
         self._buttons: list[Any] = []

@@ -4,7 +4,7 @@
        raises between the cars, and optional yellowish confusers. Also the world's physics and
        rendering options. Numbers: README.md next to this file. -->
   <compiler angle="degree" autolimits="true"/>
-  <!-- 2 ms step (issue 3); elliptic cones keep the slip-steered yaw clean; implicitfast
+  <!-- 2 ms step (3 ms moves the spins by 0.2-0.3 %: README.md); elliptic cones keep the slip-steered yaw clean; implicitfast
        integrates the motors' back-EMF damping implicitly. -->
   <option timestep="0.002" integrator="implicitfast" cone="elliptic" solver="CG"/>
 

@@ -1,0 +1,20 @@
+"""The benchmarks' tables (``make bench``): one row format, a Markdown table that lines up in a terminal.
+
+Four columns: what is measured, its value, what it is compared with (the previous way, a floor, the
+report), and the goal.
+"""
+from __future__ import annotations
+
+WIDTHS = (46, 13, 30, 24)
+"""Characters of the label, value, reference and target columns."""
+
+
+def table_row(label: str, value: str, reference: str, target: str) -> str:
+    """One row: the label and the reference left-aligned, the value right-aligned."""
+    label_w, value_w, reference_w, target_w = WIDTHS
+    return f"| {label:<{label_w}} | {value:>{value_w}} | {reference:<{reference_w}} | {target:<{target_w}} |"
+
+
+def table_head(title: str, reference: str) -> list[str]:
+    """The header row (``title``, value, ``reference``, target) and the rule under it."""
+    return [table_row(title, "value", reference, "target"), table_row(*("-" * width for width in WIDTHS))]
