@@ -7,14 +7,16 @@ import pytest
 
 from twin.camera import CameraConfig, OnboardCamera
 from twin.look import LookConfig, apply_look
-from twin.physics import Pose2D, TwinPhysics
+from twin.physics import TwinPhysics
+from twin.scenarios import get_scenario
 
 
 @pytest.fixture()
 def physics():
     physics = TwinPhysics.from_world(own_model=True)  # apply_look changes it
-    physics.place_follower(Pose2D(-0.59, -1.1, 0.0))
-    physics.place_leader(Pose2D(0.3, -1.1, 0.0))
+    circle = get_scenario("circle")
+    physics.place_follower(circle.follower_start)
+    physics.place_leader(circle.leader_start)
     physics.sync_kinematics()
     return physics
 
@@ -63,7 +65,6 @@ def test_bad_look_values_are_named():
 
 def test_a_run_with_a_look_leaves_the_cached_world_as_built(tmp_path):
     from twin.run import RunConfig, run
-    from twin.scenarios import get_scenario
     plain = RunConfig(get_scenario("straight"), duration_s=1.0)
     before = run(plain).columns["peak_score"]
     run(RunConfig(get_scenario("straight"), duration_s=1.0, look=LookConfig(light_level=0.3, ball_hue_shift_deg=40)))

@@ -24,9 +24,8 @@ import numpy as np
 
 from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
 from twin.gl import NoGLBackend, require_rendering
-from twin.physics import is_shared_model
+from twin.physics import CAMERA, is_shared_model
 
-CAMERA = "follower/onboard"
 FOLLOWER_GROUP = 2
 """Geom group of the follower's own visuals: not drawn by the onboard camera."""
 _GAMMA = 2.2
