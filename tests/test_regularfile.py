@@ -1,6 +1,5 @@
 """controller/regularfile.py: the one safe open, for params files (links followed) and run folders (not)."""
 import os
-import threading
 
 import pytest
 
@@ -32,21 +31,11 @@ def test_a_regular_file_opens_and_a_link_to_it_only_when_links_are_followed(tmp_
     os.close(fd)
 
 
-def test_missing_folders_and_fifos_are_named_without_blocking(tmp_path):
+def test_missing_files_and_folders_are_named(tmp_path):
+    """(A FIFO is refused without blocking: tests/test_tomlfile.py, through the same open.)"""
     assert _refused(tmp_path / "none.toml") == f"{tmp_path / 'none.toml'}: no such params file"
     assert _refused(tmp_path) == f"{tmp_path}: is a directory, expected a TOML file"
     assert _refused(tmp_path, flags=os.O_WRONLY, **RUN_FOLDER) == f"{tmp_path}: is a directory, expected a regular file"
-    fifo = tmp_path / "fifo"
-    os.mkfifo(fifo)
-    done = []
-    worker = threading.Thread(target=lambda: done.append(_refused(fifo, **RUN_FOLDER)), daemon=True)
-    worker.start()
-    worker.join(5.0)
-    if not done:  # unblock the opener so that the test run goes on, then fail
-        with open(fifo, "w"):
-            pass
-        pytest.fail("opening a FIFO blocked")
-    assert done[0] == f"{fifo}: not a regular file, expected a regular file"
 
 
 def test_params_files_follow_links_and_run_folders_refuse_them(tmp_path):
