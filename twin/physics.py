@@ -239,6 +239,8 @@ def is_shared_model(model: mujoco.MjModel) -> bool:
     """Whether ``model`` is the compiled model of a world ``TwinPhysics.from_world`` keeps, which later
     runs share (not a look's own copy, nor a world dropped from the cache)."""
     return any(template.model.ptr is model for template in _WORLDS.values())
+
+
 SUPPLY_BLOCK_STEPS = 5
 """Default steps between solves of the supply (``TwinPhysics.advance``)."""
 

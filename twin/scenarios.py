@@ -63,7 +63,7 @@ class Scenario:
         """``start``, or behind the leader, facing it, the ball START_RANGE_M ahead of the camera."""
         if self.start is not None:
             return self.start
-        from twin.world import camera_and_ball_offsets_m  # the models' numbers (12.1 and 2 cm)
+        from twin.world import camera_and_ball_offsets_m  # read from the models when a run starts
 
         camera_ahead_m, ball_behind_m = camera_and_ball_offsets_m()
         yaw = math.radians(self.leader_start.yaw_deg)
