@@ -31,7 +31,7 @@ and a turn in a dimmer room with dropped frames (``GOLDEN_SETTINGS``)."""
 GOLDEN_SETTINGS = {"left-turn": {"scene.light_level": 0.7, "fault.drop_probability": 0.1}}
 """``twin run --set`` axes of a golden run: a look's own model and the faults' columns are guarded too."""
 GOLDEN_DURATION_S = 3.0
-REGENERATE = "--regenerate-golden"
+REGENERATE = "make golden (pytest tests/test_golden_telemetry.py --regenerate-golden)"
 
 
 def golden_path(scenario: str, seed: int) -> Path:
@@ -69,11 +69,10 @@ def test_a_short_run_gives_the_golden_telemetry_byte_for_byte(scenario, seed, tm
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_bytes(got)
         pytest.skip(f"{path} regenerated")
-    assert path.is_file(), f"{path} is missing: run pytest {__file__} {REGENERATE}"
+    assert path.is_file(), f"{path} is missing: run {REGENERATE}"
     expected = path.read_bytes()
     assert got == expected, (f"{scenario} seed {seed}: the telemetry changed, {first_difference(expected, got)}. "
-                             f"If the change of behaviour is intended, regenerate: pytest {Path(__file__).name} "
-                             f"{REGENERATE}")
+                             f"If the change of behaviour is intended, regenerate: {REGENERATE}")
 
 
 def test_the_golden_runs_see_the_ball_and_move():
