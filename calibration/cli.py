@@ -18,14 +18,13 @@ from typing import Optional
 
 
 def _base(args: argparse.Namespace):
-    """The controller's params (``--preset``, then ``--params``) and the twin's (``--params``' ``[twin]``)."""
-    from controller.params import load_params, preset
-    from twin.physics_params import load_physics, model_physics
+    """The controller's params (``--params`` on top of its preset line, else of ``--preset``) and the twin's
+    (``--params``' ``[twin]``, else the model's)."""
+    from twin.command_params import command_params
+    from twin.physics_params import model_physics
 
-    params = preset(args.preset)
-    if args.params is None:
-        return params, model_physics()
-    return load_params(args.params, base=params), load_physics(args.params)
+    choice, physics = command_params(args.params, args.preset)
+    return choice.params, physics or model_physics()
 
 
 def _add_base_options(parser: argparse.ArgumentParser, params_help: str) -> None:

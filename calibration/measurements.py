@@ -1,75 +1,85 @@
 """Measurements of a real car, as data: what the calibration fits the twin and the controller to.
 
 The default set (``measurements_2019.toml``) is the report's Section III. A user's file has
-the same tables; every entry is validated and a bad one raises ``ValueError`` naming it
-(``straight[1].sigma_mps: must be > 0``).
+the same tables; each entry's unit, bound and equation are in its field's metadata
+(``controller.fields``), and a bad one raises ``ValueError`` naming it
+(``straight[1].sigma_mps: must be in (0, 10], got 0.0``).
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from controller.fields import REQUIRED, from_table, number
 from controller.tomlfile import load_toml
 
 DEFAULT_MEASUREMENTS = Path(__file__).with_name("measurements_2019.toml")
+
+
+def _duty(eq: str) -> Any:
+    return number(REQUIRED, "duty", 0, 1, eq)
+
+
+def _sigma(unit: str, high: float, eq: str) -> Any:
+    """An uncertainty: above 0, at most ``high``."""
+    return number(REQUIRED, unit, 0, high, eq, low_open=True)
 
 
 @dataclass(frozen=True)
 class Straight:
     """Both sides at ``duty`` from rest: steady forward speed."""
 
-    duty: float
-    speed_mps: float
-    sigma_mps: float
+    duty: float = _duty("Eq. 5")
+    speed_mps: float = number(REQUIRED, "m/s", 0, 10, "Eq. 5")
+    sigma_mps: float = _sigma("m/s", 10, "Eq. 5")
 
 
 @dataclass(frozen=True)
 class Spin:
     """Unequal duties: steady yaw rate, counter-clockwise positive."""
 
-    duty_left: float
-    duty_right: float
-    yaw_rate_dps: float
-    sigma_dps: float
+    duty_left: float = _duty("Eq. 6")
+    duty_right: float = _duty("Eq. 6")
+    yaw_rate_dps: float = number(REQUIRED, "deg/s", -3600, 3600, "Eq. 6")
+    sigma_dps: float = _sigma("deg/s", 3600, "Eq. 6")
 
 
 @dataclass(frozen=True)
 class SpeedDecay:
     """Eq. 5: forward speed ~ exp(-s_d |d_R - d_L|)."""
 
-    s_d: float
-    sigma: float
+    s_d: float = number(REQUIRED, "1 / duty", 0, 100, "Eq. 5")
+    sigma: float = _sigma("1 / duty", 100, "Eq. 5")
 
 
 @dataclass(frozen=True)
 class StraightCorrection:
     """Eq. 21: the theta_0 that drives the car straight."""
 
-    theta0_deg: float
-    sigma_deg: float
+    theta0_deg: float = number(REQUIRED, "deg", -90, 90, "Eq. 21")
+    sigma_deg: float = _sigma("deg", 90, "Eq. 21")
 
 
 @dataclass(frozen=True)
 class Camera:
     """Eq. 13-14 constants of the yellow ball."""
 
-    alpha_x_deg_per_pct: float
-    sigma_alpha_x_deg_per_pct: float
-    beta0_deg: float
-    sigma_beta0_deg: float
-    range_const_m: float
-    sigma_range_const_m: float
+    alpha_x_deg_per_pct: float = number(REQUIRED, "deg per % of the width", 0, 3.6, "Eq. 13")
+    sigma_alpha_x_deg_per_pct: float = _sigma("deg per % of the width", 3.6, "Eq. 13")
+    beta0_deg: float = number(REQUIRED, "deg", -90, 90, "Eq. 13")
+    sigma_beta0_deg: float = _sigma("deg", 90, "Eq. 13")
+    range_const_m: float = number(REQUIRED, "m x sqrt(%)", 0, 100, "Eq. 14")
+    sigma_range_const_m: float = _sigma("m x sqrt(%)", 100, "Eq. 14")
 
 
 @dataclass(frozen=True)
 class Ball:
     """Share of the field of view the balls cover at 1 m (Section III)."""
 
-    yellow_area_pct_at_1m: float
-    green_area_pct_at_1m: float
-    sigma_area_pct: float
+    yellow_area_pct_at_1m: float = number(REQUIRED, "% of the image", 0, 100, "Eq. 12")
+    green_area_pct_at_1m: float = number(REQUIRED, "% of the image", 0, 100, "Eq. 12")
+    sigma_area_pct: float = _sigma("% of the image", 100, "Eq. 12")
 
 
 @dataclass(frozen=True)
@@ -86,34 +96,6 @@ _TABLES = {"speed_decay": SpeedDecay, "straight_correction": StraightCorrection,
 _ARRAYS = {"straight": Straight, "spin": Spin}
 
 
-def _entry(cls: type, table: Any, where: str) -> Any:
-    if not isinstance(table, dict):
-        raise ValueError(f"{where}: expected a table, got {table!r}")
-    names = [f.name for f in fields(cls)]
-    unknown = sorted(set(table) - set(names))
-    if unknown:
-        raise ValueError(f"{where}.{unknown[0]}: unknown entry; {where} has {names}")
-    values = {}
-    for name in names:
-        if name not in table:
-            raise ValueError(f"{where}.{name}: missing")
-        v = table[name]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ValueError(f"{where}.{name}: expected a finite number, got {v!r}")
-        if name.startswith("sigma") and v <= 0:
-            raise ValueError(f"{where}.{name}: an uncertainty must be > 0, got {v!r}")
-        if name.startswith("duty") and not 0 <= v <= 1:
-            raise ValueError(f"{where}.{name}: a duty must be in [0, 1], got {v!r}")
-        if (name.startswith(("speed", "range_const", "alpha_x")) or "area_pct" in name or name == "s_d") and v < 0:
-            raise ValueError(f"{where}.{name}: must be >= 0, got {v!r}")
-        if "area_pct" in name and v > 100:
-            raise ValueError(f"{where}.{name}: a share of the image must be <= 100 %, got {v!r}")
-        if name in ("theta0_deg", "beta0_deg") and not -90 <= v <= 90:
-            raise ValueError(f"{where}.{name}: an angle from straight ahead must be in [-90, 90] deg, got {v!r}")
-        values[name] = float(v)
-    return cls(**values)
-
-
 def measurements_from_dict(data: dict[str, Any]) -> Measurements:
     """Validated measurements from the TOML tables."""
     unknown = sorted(set(data) - set(_TABLES) - set(_ARRAYS))
@@ -124,11 +106,11 @@ def measurements_from_dict(data: dict[str, Any]) -> Measurements:
         rows = data.get(name)
         if not isinstance(rows, list) or not rows:
             raise ValueError(f"{name}: expected one or more [[{name}]] entries")
-        built[name] = tuple(_entry(cls, row, f"{name}[{i}]") for i, row in enumerate(rows))
+        built[name] = tuple(from_table(cls, f"{name}[{i}]", row) for i, row in enumerate(rows))
     for name, cls in _TABLES.items():
         if name not in data:
             raise ValueError(f"{name}: missing table [{name}]")
-        built[name] = _entry(cls, data[name], name)
+        built[name] = from_table(cls, name, data[name])
     if not any(s.speed_mps > 0 for s in built["straight"]):
         raise ValueError("straight: at least one entry must have a speed above 0")
     return Measurements(**built)

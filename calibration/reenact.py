@@ -26,10 +26,11 @@ import numpy as np
 from calibration.leader_path import reconstruct
 from calibration.log_compare import Comparison, compare_logs
 from calibration.replay_duties import START, TwinDrive, drive_logged_duties
-from controller.params import Params, PerceptionParams, load_params, preset
+from controller.params import Params, PerceptionParams
+from controller.replay import DEFAULT_PRESET
 from controller.runlog import PARAMS_NAME, RecordedRun, load_run
-from controller.tomlfile import load_toml
 from twin.camera import CameraConfig
+from twin.command_params import command_params
 from twin.leader_path import LeaderPath, read_leader_path
 from twin.physics import Pose2D, TwinPhysics
 from twin.physics_params import TABLE as TWIN_TABLE, FollowerPhysics, load_physics
@@ -40,8 +41,6 @@ from twin.world import WorldOptions
 
 RUNS2019_PHYSICS = Path(__file__).with_name("twin_runs2019.toml")
 """The follower's physics fitted to the 2019 runs (``twin replay-duties``), used for logs without a ``[twin]`` table."""
-DEFAULT_PRESET = "flown2019"
-"""The controller of a log without ``params.toml``: what the 2019 car flew."""
 SUMMARY_NAME = "summary.json"
 
 
@@ -77,29 +76,14 @@ def _twin_summary(run: RecordedRun) -> Optional[dict]:
 
 def _settings(run: RecordedRun, params_file: Optional[str], preset_name: Optional[str]
               ) -> tuple[Params, str, Optional[FollowerPhysics]]:
-    """The controller params (the run's own unless given), their source, and the follower's physics."""
-    recorded = run.path / PARAMS_NAME
-    if params_file:
-        params, source = load_params(params_file, preset(preset_name) if preset_name else None), params_file
-        physics_file = params_file
-    elif preset_name:
-        params, source, physics_file = preset(preset_name), f"preset {preset_name}", None
-    elif recorded.is_file():
-        params, source, physics_file = load_params(recorded), str(recorded), str(recorded)
-    else:
-        params, source, physics_file = preset(DEFAULT_PRESET), f"preset {DEFAULT_PRESET} (the folder has no {PARAMS_NAME})", None
-    physics = _physics_of(physics_file) if physics_file else None
-    if physics is None and run.is_2019_log:
-        physics = load_physics(RUNS2019_PHYSICS)
+    """The controller params (the run's own unless given: ``command_params``), their source, and the
+    follower's physics: the params file's ``[twin]`` table, else for a 2019 log ``RUNS2019_PHYSICS``."""
+    choice, physics = command_params(params_file, preset_name, DEFAULT_PRESET, recorded=run.path / PARAMS_NAME)
+    if choice.file is None or not choice.file.has(TWIN_TABLE):
+        physics = load_physics(RUNS2019_PHYSICS) if run.is_2019_log else None
     kalman = run.kalman_on
-    if kalman is not None and kalman != params.tracker.enabled:
-        params = replace(params, tracker=replace(params.tracker, enabled=kalman))
-    return params, source, physics
-
-
-def _physics_of(path: str) -> Optional[FollowerPhysics]:
-    """The ``[twin]`` table of a params file, or None when it has none (the model's own physics)."""
-    return load_physics(path) if load_toml(path, lambda tables: TWIN_TABLE in tables, "params") else None
+    params = choice.params if kalman is None else choice.params.with_kalman(kalman)
+    return params, choice.source, physics
 
 
 def _camera(summary: Optional[dict]) -> CameraConfig:
@@ -347,7 +331,7 @@ def seed_runs(reenactment: Reenactment, seeds: int) -> list[dict]:
     camera = replace(reenactment.camera, rate_hz=float(1.0 / np.median(np.diff(t_s))))
     rows = []
     for kalman in (True, False):
-        params = replace(reenactment.params, tracker=replace(reenactment.params.tracker, enabled=kalman))
+        params = reenactment.params.with_kalman(kalman)
         for seed in range(seeds):
             result = run(RunConfig(reenactment.scenario, params, camera, seed, physics=reenactment.physics))
             happened = outcomes(result.columns)

@@ -86,8 +86,9 @@ def add_reenact(subparsers: argparse._SubParsersAction) -> None:
     cmd.add_argument("run_dir", type=Path, help="run folder: the 2019 car's, `follower-car run`'s or `twin run`'s")
     cmd.add_argument("--out", type=Path, help="output folder (default out/reenact/RUN_NAME)")
     cmd.add_argument("--preset", help="controller preset (default: the run's params.toml, else flown2019)")
-    cmd.add_argument("--params", help="params file on top of --preset (or of its own preset line); its [twin] "
-                                      "table sets the physics (default for 2019 logs: calibration/twin_runs2019.toml)")
+    cmd.add_argument("--params", help="params file on top of its own preset line, else of --preset, else of "
+                                      "flown2019; its [twin] table sets the physics (default for 2019 logs: "
+                                      "calibration/twin_runs2019.toml)")
     cmd.add_argument("--seed", type=_seed, help="seed of the sensor noise (default: the run's own, else 0)")
     cmd.add_argument("--leader-path", help="leader_path.csv to move the truck along instead of rebuilding it")
     cmd.add_argument("--video", action="store_true", help="also write reenact.mp4 (real | twin | mask | logs)")

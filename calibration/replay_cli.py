@@ -27,12 +27,12 @@ def _start(text: str) -> Pose2D:
 def _replay_duties(args: argparse.Namespace) -> int:
     from calibration.replay_duties import (MIN_BIN_FRAMES, START, TOLERANCE_DPS, TOLERANCE_FRAC, format_bins,
                                            replay_run, write_replay)
-    from controller.params import load_params, preset
     from twin.camera import CameraConfig
-    from twin.physics_params import load_physics, model_physics
+    from twin.command_params import command_params
+    from twin.physics_params import model_physics
 
-    params = preset(args.preset) if args.params is None else load_params(args.params, base=preset(args.preset))
-    physics = model_physics() if args.params is None else load_physics(args.params)
+    choice, physics = command_params(args.params, args.preset)
+    params, physics = choice.params, physics or model_physics()
     camera = CameraConfig(latency_s=args.latency)
     start = START if args.start is None else args.start
     replay = replay_run(args.run_dir, physics=physics, perception=params.perception, camera=camera,
@@ -57,8 +57,9 @@ def add_replay_duties(subparsers: argparse._SubParsersAction) -> None:
     rep.add_argument("run_dir", type=Path, help="run folder: telemetry.csv (2019 or this project's) and frames.npz")
     rep.add_argument("--out", type=Path, help="output folder (default out/replay/RUN_NAME)")
     rep.add_argument("--preset", default="paper", help="controller preset the params start from (default paper)")
-    rep.add_argument("--params", type=Path, help="params file: its [twin] table sets the car's physics, its "
-                                                 "[perception] the camera's field of view (Eq. 13)")
+    rep.add_argument("--params", type=Path, help="params file on top of its own preset line, else of --preset: its "
+                                                 "[twin] table sets the car's physics, its [perception] the camera's "
+                                                 "field of view (Eq. 13)")
     rep.add_argument("--latency", type=float, default=0.1, help="logged frame to motors, s (default 0.1)")
     rep.add_argument("--start", type=_start,
                      help="X,Y,YAW_DEG where the twin's follower starts (default: the room's south-west, facing "

@@ -6,7 +6,6 @@ step's duties) and the steering law (Eq. 21).
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from numbers import Real
 from typing import Any, NamedTuple, Optional
@@ -56,7 +55,7 @@ class Follower:
                  keep_mask: bool = False) -> None:
         params = params or preset("paper")
         if kalman is not None:
-            params = dataclasses.replace(params, tracker=dataclasses.replace(params.tracker, enabled=kalman))
+            params = params.with_kalman(kalman)
         self.params = params
         self.keep_mask = keep_mask
         self.tracker = Tracker(params.tracker, params.motion)

@@ -8,74 +8,27 @@ every field against its metadata. Two presets:
 - ``flown2019``: what the real car ran in the recorded runs of
   ``shared/data/real_runs`` (inferred from its logs, see that folder's README).
 
-Parameters load from and save to TOML (``load_params``, ``save_params``); every
-value is validated and a bad one raises ``ValueError`` naming the field.
+Parameters load from and save to TOML (``read_params_file``, ``load_params``, ``save_params``);
+every value is validated and a bad one raises ``ValueError`` naming the field. A params file is
+read once (``ParamsFile``); the controller takes its four tables from it, and the tables other
+packages own (``OTHER_OWNERS``) are left to their owners, each of which validates its own.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Optional
+from typing import Any, Callable, Mapping, Optional, TypeVar
 
-from controller.tomlfile import brief
+from controller.fields import Bound, check_fields, choice, flag, number, numbers4, replace_from_table
+from controller.tomlfile import brief, dumps_tables, load_toml, prefixed
+
+T = TypeVar("T")
 
 COLORS = ("yellow", "green")
 POSITION_METHODS = ("peak", "centroid")
 MASK_METRICS = ("euclidean", "l1")
-
-
-# ---------------------------------------------------------------- field metadata
-
-@dataclass(frozen=True)
-class Bound:
-    """A closed or half-open interval of physically meaningful values."""
-
-    low: float
-    high: float
-    low_open: bool = False
-    high_open: bool = False
-
-    def __contains__(self, value: float) -> bool:
-        above = value > self.low if self.low_open else value >= self.low
-        below = value < self.high if self.high_open else value <= self.high
-        return above and below
-
-    def __str__(self) -> str:
-        return f"{'(' if self.low_open else '['}{self.low:g}, {self.high:g}{')' if self.high_open else ']'}"
-
-
-def number(default: Any, unit: str, low: float, high: float, eq: str, *, low_open: bool = False,
-           high_open: bool = False) -> Any:
-    """A float field in [low, high] (or half-open) with its unit and the report's equation; a None default: optional."""
-    return field(default=default, metadata={"unit": unit, "bound": Bound(low, high, low_open, high_open), "eq": eq,
-                                            "optional": default is None})
-
-
-def numbers4(default: tuple[float, ...], units: tuple[str, ...], bounds: tuple[Bound, ...], eq: str) -> Any:
-    """A field of four floats (a state or a diagonal), each with its unit and bound."""
-    return field(default=default, metadata={"unit": units, "bound": bounds, "eq": eq})
-
-
-def integer(default: int, unit: str, low: int, high: int, eq: str) -> Any:
-    """An integer field in [low, high] (a pin number, a pixel count)."""
-    return field(default=default, metadata={"unit": unit, "bound": Bound(low, high), "eq": eq, "integer": True})
-
-
-def words(default: tuple[str, ...], eq: str) -> Any:
-    """A field of one or more non-empty strings (a command line)."""
-    return field(default=default, metadata={"eq": eq, "words": True})
-
-
-def flag(default: bool, eq: str) -> Any:
-    """A true/false field."""
-    return field(default=default, metadata={"eq": eq, "flag": True})
-
-
-def choice(default: str, choices: tuple[str, ...], eq: str) -> Any:
-    """A field holding one of a few names."""
-    return field(default=default, metadata={"eq": eq, "choices": choices})
 
 
 @dataclass(frozen=True)
@@ -193,9 +146,13 @@ class Params:
     def __post_init__(self) -> None:
         validate(self)
 
+    def with_kalman(self, on: bool) -> Params:
+        """These params with the filter on or off (Step 6: ``tracker.enabled``)."""
+        return dataclasses.replace(self, tracker=dataclasses.replace(self.tracker, enabled=on))
+
 
 OTHER_OWNERS = ("car", "twin")
-"""Tables of a params file that other packages own: the car's hardware, the twin's physics."""
+"""Tables of a params file that the controller leaves to their owners, which read and validate them."""
 
 _SECTIONS = {
     "perception": PerceptionParams,
@@ -205,53 +162,6 @@ _SECTIONS = {
 }
 
 # ---------------------------------------------------------------- validation
-
-def check_number(name: str, value: Any, bound: Bound) -> None:
-    """``ValueError`` naming ``name`` unless ``value`` is a real number (not a bool) within ``bound``.
-
-    Integers of any size compare exactly, so a 400-digit one is out of bounds, not an overflow.
-    """
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{name}: expected a number, got {brief(value)}")
-    if isinstance(value, float) and not math.isfinite(value):
-        raise ValueError(f"{name}: must be finite, got {value!r}")
-    if value not in bound:
-        raise ValueError(f"{name}: must be in {bound}, got {brief(value)}")
-
-
-def check_field(name: str, value: Any, metadata: Mapping[str, Any]) -> None:
-    """``ValueError`` naming ``name`` unless ``value`` fits the field's ``metadata``.
-
-    The metadata of ``number``, ``integer``, ``numbers4``, ``words``, ``flag`` and ``choice``: a
-    ``bound`` (a tuple of bounds for a vector), ``words``, ``flag`` or ``choices``; an ``optional``
-    number may be None.
-    """
-    if "choices" in metadata:
-        if value not in metadata["choices"]:
-            raise ValueError(f"{name}: must be one of {list(metadata['choices'])}, got {brief(value)}")
-    elif metadata.get("flag"):
-        if not isinstance(value, bool):
-            raise ValueError(f"{name}: expected true or false, got {brief(value)}")
-    elif metadata.get("words"):
-        if not isinstance(value, tuple) or not value or not all(isinstance(w, str) and w for w in value):
-            raise ValueError(f"{name}: expected a non-empty list of non-empty strings, got {brief(value)}")
-    elif metadata.get("integer") and (isinstance(value, bool) or not isinstance(value, int)):
-        raise ValueError(f"{name}: expected an integer, got {brief(value)}")
-    elif isinstance(metadata["bound"], tuple):
-        bounds = metadata["bound"]
-        if not isinstance(value, tuple) or len(value) != len(bounds):
-            raise ValueError(f"{name}: expected {len(bounds)} numbers, got {brief(value)}")
-        for i, (v, b) in enumerate(zip(value, bounds)):
-            check_number(f"{name}[{i}]", v, b)
-    elif value is not None or not metadata.get("optional"):
-        check_number(name, value, metadata["bound"])
-
-
-def check_fields(instance: Any, section: str) -> None:
-    """Check every field of the dataclass ``instance`` against its metadata; errors name ``section.field``."""
-    for f in fields(instance):
-        check_field(f"{section}.{f.name}", getattr(instance, f.name), f.metadata)
-
 
 def validate(params: Params) -> None:
     """Raise ``ValueError`` naming the first bad field of ``params``: each field's bound, from its metadata."""
@@ -289,6 +199,10 @@ PRESETS: dict[str, Params] = {
 }
 
 
+BASE_PRESET = "paper"
+"""The preset a params file without a ``preset =`` line starts from when nothing else is given."""
+
+
 def preset(name: str) -> Params:
     """The named preset: ``paper`` or ``flown2019``."""
     try:
@@ -302,10 +216,8 @@ def preset(name: str) -> Params:
 def params_from_dict(data: dict[str, Any], base: Params | None = None) -> Params:
     """Params from nested ``{section: {field: value}}``; missing fields keep ``base``'s values.
 
-    A file may start with ``preset = "flown2019"`` to take that preset as the base. The
-    ``[car]`` and ``[twin]`` tables of the same file belong to the car's hardware
-    (``controller.car.config``) and the twin's physics (``twin.physics_params``), which
-    read and validate them; they are skipped here.
+    A file may start with ``preset = "flown2019"`` to take that preset as the base (without a
+    base, ``BASE_PRESET``). The tables of ``OTHER_OWNERS`` are skipped: their owners read them.
     """
     data = {k: v for k, v in data.items() if k not in OTHER_OWNERS}
     base_name = data.pop("preset", None)
@@ -313,7 +225,7 @@ def params_from_dict(data: dict[str, Any], base: Params | None = None) -> Params
         if not isinstance(base_name, str):
             raise ValueError(f"preset: expected a preset name, got {brief(base_name)}")
         base = preset(base_name)
-    base = base or PRESETS["paper"]
+    base = base or PRESETS[BASE_PRESET]
     sections: dict[str, Any] = {}
     for section, values in data.items():
         if section not in _SECTIONS:
@@ -321,21 +233,6 @@ def params_from_dict(data: dict[str, Any], base: Params | None = None) -> Params
                              f"{sorted(_SECTIONS) + sorted(OTHER_OWNERS)} or 'preset'")
         sections[section] = replace_from_table(getattr(base, section), section, values)
     return dataclasses.replace(base, **sections)
-
-
-def replace_from_table(instance: Any, section: str, values: Any) -> Any:
-    """``instance`` (a frozen dataclass) with the fields of a TOML table replaced; lists become tuples.
-
-    Unknown keys raise ``ValueError`` naming ``section.key``.
-    """
-    if not isinstance(values, dict):
-        raise ValueError(f"{section}: expected a table of values, got {brief(values)}")
-    known = {f.name for f in fields(instance)}
-    unknown = sorted(set(values) - known)
-    if unknown:
-        raise ValueError(f"{section}.{unknown[0]}: unknown key; {section} has {sorted(known)}")
-    converted = {k: (tuple(v) if isinstance(v, list) else v) for k, v in values.items()}
-    return dataclasses.replace(instance, **converted)
 
 
 def params_to_dict(params: Params) -> dict[str, dict[str, Any]]:
@@ -347,28 +244,9 @@ def params_to_dict(params: Params) -> dict[str, dict[str, Any]]:
     return out
 
 
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, float):
-        return repr(value)
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise TypeError(f"cannot write {value!r} to TOML")
-
-
 def dumps_params(params: Params) -> str:
     """TOML text of every parameter, one table per stage."""
-    lines: list[str] = []
-    for section, values in params_to_dict(params).items():
-        lines.append(f"[{section}]")
-        lines.extend(f"{k} = {_toml_value(v)}" for k, v in values.items())
-        lines.append("")
-    return "\n".join(lines)
+    return dumps_tables(params_to_dict(params))
 
 
 def save_params(params: Params, path: str | Path) -> None:
@@ -376,12 +254,51 @@ def save_params(params: Params, path: str | Path) -> None:
     Path(path).write_text(dumps_params(params), encoding="utf-8")
 
 
-def load_params(path: str | Path, base: Params | None = None) -> Params:
-    """Read a TOML params file; raises ``ValueError`` naming the file and the bad entry.
+@dataclass(frozen=True)
+class ParamsFile:
+    """One parse of a params file: its ``preset =`` line and its tables, the controller's checked.
 
-    Its ``[car]`` table is validated too (``controller.car.config``), so that every command
-    that takes a params file refuses the same files as ``follower-car`` does.
+    The controller's params come from ``params(base)``; each other owner takes its table with
+    ``owned(name, build)``, whose errors name the file as the controller's do.
     """
-    from controller.car.config import load_config  # the car's package builds on this module
 
-    return load_config(path, base)[0]
+    path: Path
+    data: Mapping[str, Any]
+
+    @property
+    def preset_name(self) -> Optional[str]:
+        """The file's ``preset =`` line, or None."""
+        return self.data.get("preset")
+
+    def params(self, base: Optional[Params] = None) -> Params:
+        """The controller's params: the file's tables on top of its preset line, else of ``base``."""
+        return params_from_dict(dict(self.data), base)
+
+    def has(self, name: str) -> bool:
+        """Whether the file has the table ``name``."""
+        return name in self.data
+
+    def owned(self, name: str, build: Callable[[Any], T]) -> T:
+        """``build(table)`` of the file's table ``name`` (``{}`` without one); errors start with the file's path."""
+        return prefixed(self.path, lambda: build(self.data.get(name, {})))
+
+
+def read_params_file(path: str | Path) -> ParamsFile:
+    """Read a params file once; raises ``ValueError`` naming the file and the bad entry.
+
+    The preset line and the controller's tables are checked here; the other owners' tables
+    only when their owner takes them (``ParamsFile.owned``).
+    """
+    def build(data: dict[str, Any]) -> ParamsFile:
+        params_from_dict(data)
+        return ParamsFile(Path(path), data)
+
+    return load_toml(path, build, "params")
+
+
+def load_params(path: str | Path, base: Params | None = None) -> Params:
+    """The controller's params of a params file: its tables on top of its preset line, else of ``base``.
+
+    Raises ``ValueError`` naming the file and the bad entry.
+    """
+    return read_params_file(path).params(base)

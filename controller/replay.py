@@ -1,6 +1,6 @@
 """Run the whole controller over a recorded run and say how far it is from the recorded log.
 
-    python -m controller.replay RUN_DIR [--preset P | --params FILE]
+    python -m controller.replay RUN_DIR [--preset P] [--params FILE]
                                 [--no-kalman] [--from-log] [--out OUT.csv]
 
 Without ``--from-log`` every frame of ``frames.npz`` goes through ``Follower.step``
@@ -8,7 +8,8 @@ Without ``--from-log`` every frame of ``frames.npz`` goes through ``Follower.ste
 measurements (visible, range_m, angle_deg, area_px, t_s) feed the filter and the law, to
 check those in isolation, and no frame is read. The params are the run's own
 ``params.toml`` when the folder has one, else ``DEFAULT_PRESET``; ``--preset`` or
-``--params`` override both.
+``--params`` (on top of its own preset line, else of ``--preset``, else of ``DEFAULT_PRESET``:
+``controller.params_choice``) override both.
 """
 from __future__ import annotations
 
@@ -22,7 +23,9 @@ from typing import Optional, Sequence
 import numpy as np
 
 from controller.follower import Follower
-from controller.params import Params, load_params, preset
+from controller.car.config import car_params_of
+from controller.params import Params
+from controller.params_choice import choose_params
 from controller.perception import Detection, measurement, not_visible
 from controller.runlog import PARAMS_NAME, RecordedRun, load_run
 from controller.telemetry import TelemetryRecord, TelemetryWriter, records_to_columns
@@ -170,32 +173,21 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("run_dir", help="folder with frames.npz and telemetry.csv")
     ap.add_argument("--preset", help=f"parameter preset (paper, flown2019); default: the run's own {PARAMS_NAME}, "
                                      f"else {DEFAULT_PRESET}")
-    ap.add_argument("--params", help=f"TOML params file (replaces --preset and the run's {PARAMS_NAME})")
+    ap.add_argument("--params", help=f"TOML params file on top of its own preset line, else of --preset, else of "
+                                     f"{DEFAULT_PRESET} (replaces the run's {PARAMS_NAME})")
     ap.add_argument("--no-kalman", action="store_true", help="replay with the filter off")
     ap.add_argument("--from-log", action="store_true", help="feed the logged measurements instead of detecting")
     ap.add_argument("--out", help="write the replayed telemetry CSV here")
     return ap
 
 
-def choose_params(run_dir: Path, params_file: Optional[str], preset_name: Optional[str]) -> tuple[Params, str]:
-    """The params of a replay and where they come from: ``--params``, ``--preset``, the run's own
-    ``params.toml``, or ``DEFAULT_PRESET``."""
-    if params_file:
-        return load_params(params_file), f"params: {params_file} (--params)"
-    if preset_name:
-        return preset(preset_name), f"params: preset {preset_name} (--preset)"
-    recorded = run_dir / PARAMS_NAME
-    if recorded.exists():
-        return load_params(recorded), f"params: {recorded} (recorded with the run)"
-    return (preset(DEFAULT_PRESET),
-            f"params: preset {DEFAULT_PRESET} (assumed: the folder has no {PARAMS_NAME}; give --preset or --params)")
-
-
 def main(argv: Optional[Sequence[str]] = None) -> int:
     args = _parser().parse_args(argv)
     try:
         run = load_run(args.run_dir)
-        params, source_of_params = choose_params(run.path, args.params, args.preset)
+        choice = choose_params(args.params, args.preset, DEFAULT_PRESET, recorded=run.path / PARAMS_NAME)
+        car_params_of(choice.file)  # a file the car would refuse is refused here too
+        params, source_of_params = choice.params, f"params: {choice.source}"
         rp = replay(run, params, kalman=False if args.no_kalman else None, from_log=args.from_log)
     except ValueError as err:
         print(f"replay: {err}", file=sys.stderr)

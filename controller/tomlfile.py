@@ -1,11 +1,11 @@
-"""Reading a TOML file into validated objects, with errors that name the file."""
+"""The one TOML reader (a file into validated objects, errors that name the file) and the one writer."""
 from __future__ import annotations
 
 import os
 import stat
 import tomllib
 from pathlib import Path
-from typing import Any, Callable, TypeVar
+from typing import Any, Callable, Mapping, Optional, TypeVar
 
 T = TypeVar("T")
 
@@ -77,8 +77,13 @@ def load_toml(path: str | Path, build: Callable[[dict[str, Any]], T], what: str)
         raise ValueError(f"{path}: not valid TOML: nested too deeply") from None
     except ValueError as err:  # tomllib.TOMLDecodeError, or an integer too long to convert
         raise ValueError(f"{path}: not valid TOML: {_cut(str(err))}") from None
+    return prefixed(path, lambda: build(data))
+
+
+def prefixed(path: str | Path, build: Callable[[], T]) -> T:
+    """``build()``, its errors one ``ValueError`` line starting with ``path`` (a value checked after the parse)."""
     try:
-        return build(data)
+        return build()
     except (ValueError, TypeError, OverflowError) as err:
         raise ValueError(f"{path}: {_cut(str(err))}") from None
     except RecursionError:
@@ -88,3 +93,36 @@ def load_toml(path: str | Path, build: Callable[[dict[str, Any]], T], what: str)
 def _cut(message: str, limit: int = 4 * BRIEF_CHARS) -> str:
     """``message`` cut to ``limit`` characters: the last guard against a huge value in an error."""
     return message if len(message) <= limit else message[:limit] + "..."
+
+
+# ---------------------------------------------------------------- writing
+
+def toml_value(value: Any) -> str:
+    """One value as TOML: a bool, a string, a float (``repr``, so it reads back exactly), an integer or a list."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {value!r} to TOML")
+
+
+def dumps_tables(tables: Mapping[str, Mapping[str, Any]], header: Optional[str] = None) -> str:
+    """TOML text of ``{table: {key: value}}``, the tables a blank line apart; ``header`` as comment lines on top.
+
+    >>> print(dumps_tables({"twin": {"tyre_friction": 0.85, "pwm_on_enable": False}}, "fitted"), end="")
+    # fitted
+    <BLANKLINE>
+    [twin]
+    tyre_friction = 0.85
+    pwm_on_enable = false
+    """
+    comment = "".join(f"# {line}\n" for line in header.splitlines()) + "\n" if header else ""
+    blocks = ["".join([f"[{name}]\n", *(f"{k} = {toml_value(v)}\n" for k, v in values.items())])
+              for name, values in tables.items()]
+    return comment + "\n".join(blocks)

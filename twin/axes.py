@@ -21,7 +21,8 @@ import dataclasses
 import tomllib
 from typing import Any, Mapping
 
-from controller.params import Params, params_from_dict, preset, replace_from_table
+from controller.fields import replace_from_table
+from controller.params import Params, params_from_dict, preset
 from twin.camera import CameraConfig, ExposureConfig
 from twin.faults import FaultConfig
 from twin.look import LookConfig
@@ -103,7 +104,7 @@ def run_config(cell: Mapping[str, Any]) -> RunConfig:
     params = preset(values["preset"])
     if not isinstance(values["kalman"], bool):
         raise ValueError(f"kalman: expected true or false, got {values['kalman']!r}")
-    params = dataclasses.replace(params, tracker=dataclasses.replace(params.tracker, enabled=values["kalman"]))
+    params = params.with_kalman(values["kalman"])
     if isinstance(values["seed"], bool) or not isinstance(values["seed"], int) or values["seed"] < 0:
         raise ValueError(f"seed: expected a whole number >= 0, got {values['seed']!r}")
     config = RunConfig(get_scenario(values["scenario"]), params, seed=values["seed"],

@@ -13,7 +13,6 @@ they use. Bad options raise ``ValueError`` naming the option, before any simulat
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 from pathlib import Path
 
@@ -21,7 +20,8 @@ from pathlib import Path
 def _add_run_options(parser: argparse.ArgumentParser) -> None:
     """Options shared by ``run`` and ``report``."""
     parser.add_argument("--preset", default="paper", help="controller preset: paper (default) or flown2019")
-    parser.add_argument("--params", type=Path, help="controller params TOML (on top of --preset)")
+    parser.add_argument("--params", type=Path, help="params TOML, on top of its own preset line, else of --preset; "
+                                                    "its [twin] table sets the physics")
     parser.add_argument("--seed", type=int, default=0, help="seed of frame jitter and sensor noise (default 0)")
     parser.add_argument("--camera-hz", type=float, help="camera frame rate, 5-15 Hz on the car (default 10)")
     parser.add_argument("--jitter", type=float, help="std of the frame interval, s (default 0.02)")
@@ -89,17 +89,13 @@ def _check_options(args: argparse.Namespace) -> None:
 
 
 def _params_and_camera(args: argparse.Namespace):
-    """The controller's params, the twin's physics (None: the model's) and the camera of the options."""
-    from controller.params import load_params, preset
+    """The params choice, the twin's physics (None: the model's) and the camera of the options."""
     from twin.camera import CameraConfig
-    from twin.physics_params import load_physics
+    from twin.command_params import command_params
 
-    params, physics = preset(args.preset), None
-    if args.params is not None:
-        params = load_params(args.params, base=params)
-        physics = load_physics(args.params)
+    choice, physics = command_params(args.params, args.preset)
     given = {"rate_hz": args.camera_hz, "jitter_s": args.jitter, "latency_s": args.latency}
-    return params, physics, CameraConfig(**{k: v for k, v in given.items() if v is not None})
+    return choice, physics, CameraConfig(**{k: v for k, v in given.items() if v is not None})
 
 
 def _run(args: argparse.Namespace) -> None:
@@ -108,12 +104,11 @@ def _run(args: argparse.Namespace) -> None:
 
     _check_options(args)
     scenario = get_scenario(args.scenario)
-    params, physics, camera = _params_and_camera(args)
-    if args.no_kalman:
-        params = dataclasses.replace(params, tracker=dataclasses.replace(params.tracker, enabled=False))
+    choice, physics, camera = _params_and_camera(args)
+    params = choice.params.with_kalman(False) if args.no_kalman else choice.params
     config = RunConfig(scenario, params, camera, seed=args.seed, duration_s=args.duration,
                        save_frames=args.save_frames or args.video, physics=physics,
-                       preset_name=args.preset, params_path=args.params)
+                       preset_name=choice.preset_name, params_path=args.params)
     if args.set:
         from twin.axes import apply_axes, parse_setting
 
@@ -139,8 +134,8 @@ def _report(args: argparse.Namespace) -> None:
     from twin.report import write_report
 
     _check_options(args)
-    params, physics, camera = _params_and_camera(args)
-    path = write_report(args.out, params, camera, args.seed, physics=physics, preset_name=args.preset,
+    choice, physics, camera = _params_and_camera(args)
+    path = write_report(args.out, choice.params, camera, args.seed, physics=physics, preset_name=choice.preset_name,
                         params_path=args.params, overhead_factor=args.overhead_factor,
                         progress=_progress(args), on_run=lambda result: print(_one_line(result.summary)))
     print(f"wrote {path} and {args.out / 'fig5.png'}")

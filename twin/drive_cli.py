@@ -29,7 +29,8 @@ DRIVE_SETTLE_S = 1.5
 
 
 def _drive(args: argparse.Namespace) -> int:
-    from twin.physics_params import load_physics, model_physics
+    from twin.command_params import command_params
+    from twin.physics_params import model_physics
     from twin.open_loop import measure_motion
     from twin.physics import TwinPhysics
     from twin.world import WorldOptions
@@ -40,7 +41,7 @@ def _drive(args: argparse.Namespace) -> int:
             raise ValueError(f"--{name.replace('_', '-')}: a duty must be in [0, 1], got {value!r}")
     if not MIN_DRIVE_S <= args.duration <= MAX_DRIVE_S:
         raise ValueError(f"--duration: must be in [{MIN_DRIVE_S:g}, {MAX_DRIVE_S:g}] s, got {args.duration!r}")
-    physics = load_physics(args.params) if args.params is not None else model_physics()
+    physics = command_params(args.params, None)[1] or model_physics()
     twin = TwinPhysics.from_world(WorldOptions(physics=physics))
     settle_s = min(DRIVE_SETTLE_S, args.duration / 2)
     for start in DRIVE_STARTS:

@@ -11,71 +11,63 @@ writes a ``FollowerPhysics`` back into a parsed follower before ``twin.world`` c
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
-import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Callable, Optional
 
 from dm_control import mjcf
 
-from controller.params import Params, dumps_params, replace_from_table
-from controller.tomlfile import load_toml
+from controller.fields import REQUIRED, check_fields, flag, number, replace_from_table
+from controller.params import OTHER_OWNERS, Params, ParamsFile, params_to_dict, read_params_file
+from controller.tomlfile import dumps_tables
 from models import MODELS_DIR
 from twin.supply import Supply
 from twin.mjcf_schema import ensure_dcmotor
 
 FOLLOWER_XML = MODELS_DIR / "follower" / "follower.xml"
 TABLE = "twin"
+"""The twin's table of a params file (one of the tables the controller leaves to its owners)."""
+assert TABLE in OTHER_OWNERS
 
 
 @dataclass(frozen=True)
 class FollowerPhysics:
-    """Physical parameters of the follower (Section III); torques and speeds at the wheel."""
+    """Physical parameters of the follower (Section III); torques and speeds at the wheel.
 
-    battery_emf_v: float
+    Each field's bound is in its metadata (``controller.fields``); the defaults come from the model.
+    """
+
+    battery_emf_v: float = number(REQUIRED, "V", 0, 100, "Section III", low_open=True)
     """EMF of the 9 V alkaline battery that feeds the L293D's motor supply."""
-    battery_resistance_ohm: float
+    battery_resistance_ohm: float = number(REQUIRED, "ohm", 0, 100, "Section III")
     """Its internal resistance, shared by the four motors."""
-    bridge_drop_v: float
+    bridge_drop_v: float = number(REQUIRED, "V", 0, 100, "Section III")
     """Voltage the L293D's two Darlington outputs lose (the report: 9 V in, about 6 V out)."""
-    pwm_on_enable: bool
+    pwm_on_enable: bool = flag(REQUIRED, "Section III")
     """The PWM drives the L293D's enable pins (``controller.car``: the motors coast between pulses)
     rather than its inputs (the motors shorted between pulses: the report's time-average voltage)."""
-    motor_constant_left_v_s_per_rad: float
+    motor_constant_left_v_s_per_rad: float = number(REQUIRED, "V s/rad", 0, 10, "Section III", low_open=True)
     """Back-EMF (= torque) constant of each left motor, referred to the wheel through its 1:48 gearbox."""
-    motor_constant_right_v_s_per_rad: float
+    motor_constant_right_v_s_per_rad: float = number(REQUIRED, "V s/rad", 0, 10, "Section III", low_open=True)
     """The same for each right motor: the sides differ (130 vs 134 deg/s spins, theta_0 = 15 deg)."""
-    motor_resistance_ohm: float
+    motor_resistance_ohm: float = number(REQUIRED, "ohm", 0, 1000, "Section III", low_open=True)
     """Terminal resistance of one motor (winding and brushes)."""
-    gear_coulomb_friction_nm: float
+    gear_coulomb_friction_nm: float = number(REQUIRED, "N m", 0, 10, "Section III")
     """Running friction of a gearbox at the wheel (LuGre Coulomb level)."""
-    gear_static_friction_nm: float
+    gear_static_friction_nm: float = number(REQUIRED, "N m", 0, 10, "Eq. 8", low_open=True)
     """Breakaway friction of a gearbox at the wheel (LuGre static level): the dead band of Eq. 8."""
-    gear_stribeck_radps: float
+    gear_stribeck_radps: float = number(REQUIRED, "rad/s", 0, 1000, "Section III", low_open=True)
     """Wheel speed over which the friction falls from static to Coulomb."""
-    tyre_friction: float
+    tyre_friction: float = number(REQUIRED, "sliding coefficient", 0, 10, "Section III", low_open=True)
     """Sliding friction coefficient of the tyres on the laminate floor."""
-    front_axle_toe_deg: float
+    front_axle_toe_deg: float = number(REQUIRED, "deg", -10, 10, "Eq. 21")
     """Yaw of the front axle against the rear one, positive pointing left: a cheap chassis' axles are
     not quite parallel, and the car curves at equal duties (what theta_0 = 15 deg corrects)."""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.pwm_on_enable, bool):
-            raise ValueError(f"{TABLE}.pwm_on_enable: expected true or false, got {self.pwm_on_enable!r}")
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name == "pwm_on_enable":
-                continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(f"{TABLE}.{f.name}: expected a finite number, got {value!r}")
-            if f.name in _SIGNED:
-                if abs(value) > _SIGNED[f.name]:
-                    raise ValueError(f"{TABLE}.{f.name}: must be within +-{_SIGNED[f.name]}, got {value!r}")
-                continue
-            low_ok = value >= 0 if f.name in _MAY_BE_ZERO else value > 0
-            if not low_ok:
-                raise ValueError(f"{TABLE}.{f.name}: must be {'>=' if f.name in _MAY_BE_ZERO else '>'} 0, got {value!r}")
+        check_fields(self, TABLE)
         if self.bridge_drop_v >= self.battery_emf_v:
             raise ValueError(f"{TABLE}.bridge_drop_v: must be below battery_emf_v ({self.battery_emf_v!r}), "
                              f"got {self.bridge_drop_v!r}")
@@ -87,11 +79,6 @@ class FollowerPhysics:
     def supply(self) -> Supply:
         """The battery and the L293D as ``twin.supply`` computes them."""
         return Supply(self.battery_emf_v, self.battery_resistance_ohm, self.bridge_drop_v, self.pwm_on_enable)
-
-
-_MAY_BE_ZERO = {"battery_resistance_ohm", "bridge_drop_v", "gear_coulomb_friction_nm"}
-_SIGNED = {"front_axle_toe_deg": 10.0}
-"""Fields of either sign, with the magnitude beyond which the number is surely a mistake."""
 
 
 # ---------------------------------------------------------------- where each field lives in follower.xml
@@ -195,23 +182,25 @@ def physics_from_dict(table: Any) -> FollowerPhysics:
     return replace_from_table(model_physics(), TABLE, table)
 
 
-def load_physics(path: str | Path) -> FollowerPhysics:
-    """Read the ``[twin]`` table of a params file (the model's values without one).
+def file_physics(file: Optional[ParamsFile]) -> Optional[FollowerPhysics]:
+    """The ``[twin]`` table of a params file read once, on top of the model's values; None without a file.
 
-    Raises ``ValueError`` naming the file and the entry (``params.toml: twin.tyre_friction: must be > 0``).
+    Raises ``ValueError`` naming the file and the entry (``params.toml: twin.tyre_friction: must be in (0, 10]``).
     """
-    return load_toml(path, lambda data: physics_from_dict(data.get(TABLE, {})), "params")
+    return None if file is None else file.owned(TABLE, physics_from_dict)
+
+
+def load_physics(path: str | Path) -> FollowerPhysics:
+    """Read the ``[twin]`` table of a params file (the model's values without one)."""
+    return file_physics(read_params_file(path))
 
 
 def dumps_physics(physics: FollowerPhysics) -> str:
     """The ``[twin]`` table as TOML text, every field."""
-    def value(v: float | bool) -> str:
-        return ("true" if v else "false") if isinstance(v, bool) else repr(v)
-    lines = [f"[{TABLE}]"] + [f"{f.name} = {value(getattr(physics, f.name))}" for f in fields(physics)]
-    return "\n".join(lines) + "\n"
+    return dumps_tables({TABLE: dataclasses.asdict(physics)})
 
 
 def params_text(params: Params, physics: Optional[FollowerPhysics], header: Optional[str] = None) -> str:
     """A complete params file: every controller table, then ``[twin]`` (left out when ``physics`` is None)."""
-    comment = "".join(f"# {line}\n" for line in header.splitlines()) + "\n" if header else ""
-    return comment + dumps_params(params) + ("" if physics is None else "\n" + dumps_physics(physics))
+    tables = {**params_to_dict(params), **({} if physics is None else {TABLE: dataclasses.asdict(physics)})}
+    return dumps_tables(tables, header)

@@ -7,7 +7,6 @@ and ``OUT/report.md`` tabulates their summary numbers.
 """
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional, Sequence
@@ -57,8 +56,7 @@ def config_for(test: ReportTest, params: Params, camera: CameraConfig, seed: int
                physics: Optional[FollowerPhysics] = None, preset_name: Optional[str] = None,
                params_path: Optional[Path] = None) -> RunConfig:
     """The run of one test: its scenario, the filter on or off."""
-    tracker = dataclasses.replace(params.tracker, enabled=test.kalman)
-    return RunConfig(get_scenario(test.scenario), dataclasses.replace(params, tracker=tracker), camera,
+    return RunConfig(get_scenario(test.scenario), params.with_kalman(test.kalman), camera,
                      seed=seed, save_frames=True, physics=physics, preset_name=preset_name, params_path=params_path)
 
 

@@ -17,11 +17,12 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Callable, Optional
 
-from controller.params import (
-    Params, check_fields, flag, integer, number, params_from_dict, replace_from_table, words,
-)
-from controller.tomlfile import load_toml
+from controller.fields import check_fields, flag, integer, number, replace_from_table, words
+from controller.params import OTHER_OWNERS, Params, ParamsFile, read_params_file
 
+TABLE = "car"
+"""The car's table of a params file (one of the tables the controller leaves to its owners)."""
+assert TABLE in OTHER_OWNERS
 BCM_PINS = (0, 27)
 """Lowest and highest GPIO number (BCM) on the Pi's 40-pin header."""
 
@@ -116,17 +117,21 @@ def options_for(device: Callable[..., Any], car: CarParams) -> dict[str, Any]:
 
 def car_params_from_dict(values: Any, base: Optional[CarParams] = None) -> CarParams:
     """CarParams from the ``[car]`` table; missing keys keep ``base``'s values."""
-    return replace_from_table(base or CarParams(), "car", values)
+    return replace_from_table(base or CarParams(), TABLE, values)
 
 
-def load_config(path: str | Path, base: Optional[Params] = None) -> tuple[Params, CarParams]:
-    """The controller's params and the ``[car]`` table of one TOML file.
+def car_params_of(file: Optional[ParamsFile]) -> CarParams:
+    """The ``[car]`` table of a params file read once (the defaults without a file or a table).
 
     Raises ``ValueError`` naming the file and the bad entry.
     """
-    def build(data: dict[str, Any]) -> tuple[Params, CarParams]:
-        data = dict(data)
-        car_table = data.pop("car", {})
-        return params_from_dict(data, base), car_params_from_dict(car_table)
+    return CarParams() if file is None else file.owned(TABLE, car_params_from_dict)
 
-    return load_toml(path, build, "params")
+
+def load_config(path: str | Path, base: Optional[Params] = None) -> tuple[Params, CarParams]:
+    """The controller's params (on top of the file's preset line, else ``base``) and the ``[car]`` table of one file.
+
+    Raises ``ValueError`` naming the file and the bad entry.
+    """
+    file = read_params_file(path)
+    return file.params(base), car_params_of(file)

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 from controller.car.camera import PACES, is_recorded_run, open_source
-from controller.car.config import CarParams, load_config
+from controller.car.config import CarParams, car_params_of
 from controller.car.deps import MissingDependency
 from controller.car.drive import L293DDrive
 from controller.car.gpio import dry_run_pin_factory, hardware_pin_factory
@@ -31,7 +31,8 @@ from controller.car.panel import Panel
 from controller.car.recorder import assemble_frames
 from controller.car.safety import SafetyGuard
 from controller.follower import Follower
-from controller.params import Params, preset
+from controller.params import Params
+from controller.params_choice import choose_params
 
 log = logging.getLogger("controller.car")
 
@@ -40,8 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="follower-car", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run the controller: camera -> Follower -> motors")
-    run.add_argument("--params", help="TOML params file (overrides --preset, as in controller.replay); "
-                                      "its [car] table sets pins, camera and timings")
+    run.add_argument("--params", help="TOML params file on top of its own preset line, else of --preset "
+                                      "(as in every command); its [car] table sets pins, camera and timings")
     run.add_argument("--preset", default="flown2019", help="parameter preset (paper, flown2019); default flown2019")
     run.add_argument("--no-kalman", action="store_true", help="steer from the raw measurement")
     run.add_argument("--log", metavar="DIR", help="write each drive's telemetry.csv into DIR (strftime fields allowed)")
@@ -79,8 +80,9 @@ def shutdown_action(command: Sequence[str], *, dry_run: bool, timeout_s: float) 
 
 
 def _config(args: argparse.Namespace) -> tuple[Params, CarParams]:
-    """The same controller params as ``python -m controller.replay`` takes from the same options."""
-    return load_config(args.params) if args.params else (preset(args.preset), CarParams())
+    """The controller's params (``controller.params_choice``) and the ``[car]`` table of the options."""
+    choice = choose_params(args.params, args.preset)
+    return choice.params, car_params_of(choice.file)
 
 
 def _run(args: argparse.Namespace) -> int:
