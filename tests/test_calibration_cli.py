@@ -63,7 +63,7 @@ def test_a_car_that_slips_more_is_explained_and_fitted_with_less_grip(tmp_path, 
 def test_calibrate_refuses_a_bad_measurements_file(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(DEFAULT_MEASUREMENTS.read_text().replace("sigma_dps = 4.0", "sigma_dps = 0.0", 1))
-    with pytest.raises(ValueError, match=r"bad\.toml: spin\[0\]\.sigma_dps: an uncertainty must be > 0"):
+    with pytest.raises(ValueError, match=r"bad\.toml: spin\[0\]\.sigma_dps: must be in \(0, 3600\], got 0\.0"):
         _run("calibrate", "--measurements", str(bad), "--quiet")
 
 

@@ -20,14 +20,16 @@ def _default():
 
 
 @pytest.mark.parametrize("edit,message", [
-    (lambda d: d["straight"][1].update(sigma_mps=0.0), r"straight\[1\]\.sigma_mps: an uncertainty must be > 0"),
-    (lambda d: d["straight"][0].update(duty=1.5), r"straight\[0\]\.duty: a duty must be in \[0, 1\]"),
+    (lambda d: d["straight"][1].update(sigma_mps=0.0), r"straight\[1\]\.sigma_mps: must be in \(0, 10\], got 0\.0"),
+    (lambda d: d["straight"][0].update(duty=1.5), r"straight\[0\]\.duty: must be in \[0, 1\], got 1\.5"),
     (lambda d: d["spin"][0].pop("yaw_rate_dps"), r"spin\[0\]\.yaw_rate_dps: missing"),
-    (lambda d: d["spin"][1].update(rate=3), r"spin\[1\]\.rate: unknown entry"),
-    (lambda d: d["camera"].update(beta0_deg=float("nan")), r"camera\.beta0_deg: expected a finite number"),
-    (lambda d: d["camera"].update(range_const_m="far"), r"camera\.range_const_m: expected a finite number"),
-    (lambda d: d["camera"].update(beta0_deg=-120.0), r"camera\.beta0_deg: an angle from straight ahead must be in"),
-    (lambda d: d["ball"].update(green_area_pct_at_1m=150.0), r"ball\.green_area_pct_at_1m: a share of the image"),
+    (lambda d: d["spin"][1].update(rate=3), r"spin\[1\]\.rate: unknown key"),
+    (lambda d: d["camera"].update(beta0_deg=float("nan")), r"camera\.beta0_deg: must be finite, got nan"),
+    (lambda d: d["camera"].update(range_const_m="far"), r"camera\.range_const_m: expected a number, got 'far'"),
+    (lambda d: d["camera"].update(beta0_deg=-120.0), r"camera\.beta0_deg: must be in \[-90, 90\], got -120\.0"),
+    (lambda d: d["ball"].update(green_area_pct_at_1m=150.0), r"ball\.green_area_pct_at_1m: must be in \[0, 100\], got 150\.0"),
+    (lambda d: d["spin"][0].update(sigma_dps=1e4), r"spin\[0\]\.sigma_dps: must be in \(0, 3600\], got 10000\.0"),
+    (lambda d: d["straight"][0].update(duty=True), r"straight\[0\]\.duty: expected a number, got True"),
     (lambda d: d.pop("ball"), r"ball: missing table"),
     (lambda d: d.update(wheels={}), r"wheels: unknown table"),
     (lambda d: d.update(straight=[]), r"straight: expected one or more"),
@@ -46,3 +48,18 @@ def test_bad_file_names_the_file(tmp_path):
         load_measurements(path)
     with pytest.raises(ValueError, match="no such measurements file"):
         load_measurements(tmp_path / "nope.toml")
+
+
+def test_every_entry_declares_its_unit_bound_and_equation():
+    """Measurements are checked by the same metadata loop as the controller's params (controller.fields)."""
+    import dataclasses
+
+    from calibration.measurements import Measurements
+
+    m = load_measurements()
+    for table in dataclasses.fields(Measurements):
+        entries = getattr(m, table.name)
+        for entry in entries if isinstance(entries, tuple) else (entries,):
+            for f in dataclasses.fields(entry):
+                assert f.metadata["unit"] and f.metadata["eq"], f"{table.name}.{f.name}"
+                assert getattr(entry, f.name) in f.metadata["bound"] and isinstance(getattr(entry, f.name), float)

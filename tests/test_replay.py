@@ -175,6 +175,30 @@ def test_replay_uses_the_runs_own_params_and_says_so(real_runs, tmp_path, capsys
     assert _max_duty_diff(capsys.readouterr().out) == _max_duty_diff(assumed)
 
 
+def test_params_file_layers_on_its_preset_line_else_on_preset(real_runs, tmp_path, capsys):
+    """--params means what it means on every command: the file on top of its own preset line, else of --preset."""
+    from controller.replay import main
+
+    run = real_runs / "leftTurnKalman"
+    plain, lined = tmp_path / "plain.toml", tmp_path / "lined.toml"
+    plain.write_text("[tracker]\nenabled = true\n")
+    lined.write_text('preset = "paper"\n[tracker]\nenabled = true\n')
+    diffs, outs = {}, {}
+    for name, options in (("flown", ["--preset", "flown2019"]), ("paper", ["--preset", "paper"]),
+                          ("plain", ["--preset", "flown2019", "--params", str(plain)]),
+                          ("plain_default", ["--params", str(plain)]),
+                          ("lined", ["--preset", "flown2019", "--params", str(lined)])):
+        assert main([str(run), "--from-log", *options]) == 0
+        outs[name] = capsys.readouterr().out
+        diffs[name] = _max_duty_diff(outs[name])
+    assert f"params: {plain} (--params) on preset flown2019 (--preset)" in outs["plain"]
+    assert f"params: {plain} (--params) on preset flown2019 (the default)" in outs["plain_default"]
+    assert f"params: {lined} (--params) on preset paper (its preset line)" in outs["lined"]
+    # a file without a preset line keeps --preset's values (the 2019 car's: its log's duties), or the
+    # replay's default preset, flown2019; a file's own preset line wins over --preset
+    assert diffs["plain"] == diffs["plain_default"] == diffs["flown"] < 0.1 < diffs["paper"] == diffs["lined"]
+
+
 def _max_duty_diff(report: str) -> float:
     row = next(line for line in report.splitlines() if line.startswith("duty_left"))
     return float(row.split()[2])

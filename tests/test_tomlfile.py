@@ -26,7 +26,7 @@ def test_an_integer_beyond_a_float_is_out_of_bounds_not_an_overflow(tmp_path):
     message = _refused(path)
     assert "steering.steer_gain: must be in [0, 1000], got an integer of 1329 bits" in message
     path.write_text(f"[car]\nwatchdog_s = {2 ** 1100}\n")
-    assert "car.watchdog_s: must be in (0, 10], got an integer of 1101 bits" in _refused(path)
+    assert "car.watchdog_s: must be in (0, 10], got an integer of 1101 bits" in _refused(path, load_config)
 
 
 def test_nesting_2000_deep_is_one_line(tmp_path):
@@ -67,7 +67,7 @@ def test_a_huge_value_gives_a_short_message(tmp_path):
     assert message.startswith(f"{path}: perception.color: must be one of ['yellow', 'green'], got 'rrr")
     assert len(message) < len(str(path)) + 200
     path.write_text("[car]\nshutdown_command = [" + ", ".join(['"x"'] * 100 + ['""']) + "]\n")
-    assert len(_refused(path)) < len(str(path)) + 200
+    assert len(_refused(path, load_config)) < len(str(path)) + 200
     assert len(brief("x" * 10 ** 6)) < BRIEF_CHARS + 20
 
 
@@ -90,14 +90,16 @@ def test_not_utf8_is_named(tmp_path):
     assert "not UTF-8 text" in _refused(path)
 
 
-def test_every_params_reader_refuses_a_bad_car_table(tmp_path):
+def test_the_car_reads_its_own_table_and_the_controller_leaves_it(tmp_path):
     path = tmp_path / "car.toml"
     path.write_text("[car]\nleft_pwm_pin = 40\n")
-    assert "car.left_pwm_pin: must be in [0, 27], got 40" in _refused(path)
+    assert "car.left_pwm_pin: must be in [0, 27], got 40" in _refused(path, load_config)
+    assert load_params(path) == preset("paper")  # the [car] table is the car's to check, not the controller's
 
 
-def test_twin_run_refuses_a_bad_car_table_as_follower_car_does(tmp_path, capfd, caplog):
+def test_every_command_refuses_a_bad_car_table_as_follower_car_does(real_runs, tmp_path, capfd, caplog):
     from controller.car.main import main as car_main
+    from controller.replay import main as replay_main
     from cli import main as twin_main
     path = tmp_path / "car.toml"
     path.write_text("[car]\nwatchdog_s = -1\n")
@@ -107,3 +109,18 @@ def test_twin_run_refuses_a_bad_car_table_as_follower_car_does(tmp_path, capfd, 
     assert capfd.readouterr().err == f"twin: {line}\n"
     assert caplog.messages == [f"follower-car: {line}"]
     assert not (tmp_path / "out" / "telemetry.csv").exists()
+    assert replay_main([str(real_runs / "leftTurnKalman"), "--from-log", "--params", str(path)]) == 2
+    assert capfd.readouterr().err == f"replay: {line}\n"
+
+
+def test_reading_a_params_file_does_not_load_the_car(tmp_path):
+    """The controller's params reader stays below the car's package (which builds on it)."""
+    import subprocess
+    import sys
+    path = tmp_path / "p.toml"
+    path.write_text('preset = "flown2019"\n[car]\nwatchdog_s = 0.3\n[twin]\ntyre_friction = 0.8\n')
+    code = ("import sys; from controller.params import load_params; "
+            f"p = load_params({str(path)!r}); "
+            "assert p.steering.steer_gain == 7.0; print(sorted(m for m in sys.modules if m.startswith('controller.car')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

@@ -153,9 +153,8 @@ def test_camera_fit_refuses_a_broken_folder(photos, tmp_path, capfd, edit, named
 # ---------------------------------------------------------------- calibrate --measurements
 
 @pytest.mark.parametrize("old,new,phrase", [
-    ("s_d = 5.0", "s_d = -1.0", "speed_decay.s_d: must be >= 0, got -1.0"),
-    ("theta0_deg = 15.0", "theta0_deg = 200.0",
-     "straight_correction.theta0_deg: an angle from straight ahead must be in [-90, 90] deg, got 200.0"),
+    ("s_d = 5.0", "s_d = -1.0", "speed_decay.s_d: must be in [0, 100], got -1.0"),
+    ("theta0_deg = 15.0", "theta0_deg = 200.0", "straight_correction.theta0_deg: must be in [-90, 90], got 200.0"),
 ], ids=["negative-s_d", "theta0-200"])
 def test_calibrate_refuses_a_measurement_out_of_range(tmp_path, capfd, old, new, phrase):
     text = DEFAULT_MEASUREMENTS.read_text()
@@ -177,7 +176,9 @@ def test_params_that_are_a_directory_are_refused_by_name(tmp_path, capfd):
 
 def test_a_twin_table_that_makes_the_simulation_diverge_is_named(tmp_path, capfd):
     bad = tmp_path / "params.toml"
-    bad.write_text("[twin]\nmotor_constant_left_v_s_per_rad = 1e6\n")  # valid (> 0), but MuJoCo blows up
+    # every value within its bound, but a 100 V supply into 1 micro-ohm motors blows MuJoCo up
+    bad.write_text("[twin]\nbattery_emf_v = 100.0\nbattery_resistance_ohm = 0.0\nmotor_resistance_ohm = 1e-6\n"
+                   "motor_constant_left_v_s_per_rad = 1e-6\n")
     assert main(["drive", "--duty-left", "1", "--duty-right", "1", "--params", str(bad)]) == EXIT_USAGE
     err = capfd.readouterr().err
     assert "Traceback" not in err

@@ -68,16 +68,17 @@ def test_dumps_round_trips(tmp_path):
 
 
 @pytest.mark.parametrize("table,message", [
-    ({"tyre_friction": 0.0}, r"twin\.tyre_friction: must be > 0"),
-    ({"battery_resistance_ohm": -1.0}, r"twin\.battery_resistance_ohm: must be >= 0"),
-    ({"motor_constant_left_v_s_per_rad": "strong"}, r"twin\.motor_constant_left_v_s_per_rad: expected a finite number"),
-    ({"gear_stribeck_radps": float("inf")}, r"twin\.gear_stribeck_radps: expected a finite number"),
+    ({"tyre_friction": 0.0}, r"twin\.tyre_friction: must be in \(0, 10\], got 0\.0"),
+    ({"tyre_friction": 50.0}, r"twin\.tyre_friction: must be in \(0, 10\], got 50\.0"),
+    ({"battery_resistance_ohm": -1.0}, r"twin\.battery_resistance_ohm: must be in \[0, 100\], got -1\.0"),
+    ({"motor_constant_left_v_s_per_rad": "strong"}, r"twin\.motor_constant_left_v_s_per_rad: expected a number, got 'strong'"),
+    ({"gear_stribeck_radps": float("inf")}, r"twin\.gear_stribeck_radps: must be finite, got inf"),
     ({"pwm_on_enable": 1}, r"twin\.pwm_on_enable: expected true or false"),
     ({"bridge_drop_v": 9.5}, r"twin\.bridge_drop_v: must be below battery_emf_v"),
     ({"gear_static_friction_nm": 0.001, "gear_coulomb_friction_nm": 0.002}, r"twin\.gear_static_friction_nm: must be >="),
     ({"wheel_count": 4}, r"twin\.wheel_count: unknown key"),
-    ({"front_axle_toe_deg": 12.0}, r"twin\.front_axle_toe_deg: must be within \+-10"),
-    ({"front_axle_toe_deg": float("nan")}, r"twin\.front_axle_toe_deg: expected a finite number"),
+    ({"front_axle_toe_deg": 12.0}, r"twin\.front_axle_toe_deg: must be in \[-10, 10\], got 12\.0"),
+    ({"front_axle_toe_deg": float("nan")}, r"twin\.front_axle_toe_deg: must be finite, got nan"),
 ])
 def test_bad_entries_are_named(table, message):
     with pytest.raises(ValueError, match=message):
@@ -87,7 +88,7 @@ def test_bad_entries_are_named(table, message):
 def test_bad_file_names_the_file_and_the_entry(tmp_path):
     path = tmp_path / "mine.toml"
     path.write_text("[twin]\ntyre_friction = -0.3\n")
-    with pytest.raises(ValueError, match=r"mine\.toml: twin\.tyre_friction: must be > 0"):
+    with pytest.raises(ValueError, match=r"mine\.toml: twin\.tyre_friction: must be in \(0, 10\], got -0\.3"):
         load_physics(path)
     with pytest.raises(ValueError, match=r"missing\.toml: no such params file"):
         load_physics(tmp_path / "missing.toml")
@@ -97,3 +98,11 @@ def test_physics_is_frozen():
     with pytest.raises(dataclasses.FrozenInstanceError):
         model_physics().tyre_friction = 1.0  # type: ignore[misc]
     assert isinstance(model_physics(), FollowerPhysics)
+
+
+def test_every_field_declares_its_unit_bound_and_equation():
+    """The [twin] table is checked by the same metadata loop as the controller's params (controller.fields)."""
+    for f in dataclasses.fields(FollowerPhysics):
+        assert f.metadata.get("eq"), f.name
+        assert f.metadata.get("flag") or (f.metadata["unit"] and getattr(model_physics(), f.name)
+                                          in f.metadata["bound"]), f.name
