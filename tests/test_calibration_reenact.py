@@ -1,5 +1,6 @@
 """calibration/reenact.py and `twin reenact`: a run re-enacted in closed loop, against its own log."""
 import contextlib
+import dataclasses
 import json
 
 import numpy as np
@@ -20,6 +21,29 @@ def test_only_a_ball_lost_inside_the_image_was_hidden():
     # lost at +2 deg: hidden (the sheet); lost at -27 deg, 2 deg from the left edge: it left the view;
     # the last span starts at +3 deg and lasts to the last frame
     assert obscured_spans(t, visible, angle, perception) == ((0.2, pytest.approx(0.4)), (0.9, pytest.approx(0.9)))
+
+
+def test_a_params_file_is_read_once_on_top_of_its_preset_line_else_of_the_runs_default(real_runs, tmp_path,
+                                                                                     monkeypatch):
+    import controller.tomlfile
+    from calibration.reenact import RUNS2019_PHYSICS, _settings
+    from controller.runlog import load_run
+    from twin.physics_params import load_physics
+
+    read, reads = controller.tomlfile.read_text_file, []
+    monkeypatch.setattr(controller.tomlfile, "read_text_file", lambda path, *a: reads.append(path) or read(path, *a))
+    run = load_run(real_runs / "sporadicObscurationNoKalman")
+    given = tmp_path / "mine.toml"
+    given.write_text("[steering]\ndesired_range_m = 0.35\n[twin]\ntyre_friction = 0.8\n")
+    params, source, physics = _settings(run, str(given), None)
+    assert reads == [given] and physics.tyre_friction == 0.8
+    flown = preset("flown2019")  # a file without a preset line is on top of the 2019 car's preset
+    assert params == dataclasses.replace(flown, steering=dataclasses.replace(flown.steering, desired_range_m=0.35)
+                                         ).with_kalman(False)  # the log says the filter was off
+    assert source == f"{given} (--params) on preset flown2019 (the default)"
+    given.write_text('preset = "paper"\n')  # no [twin] table: the physics fitted to the 2019 runs
+    params, source, physics = _settings(run, str(given), "flown2019")
+    assert params == preset("paper").with_kalman(False) and physics == load_physics(RUNS2019_PHYSICS)
 
 
 def test_a_twin_run_re_enacted_is_itself_byte_for_byte(tmp_path):

@@ -64,6 +64,23 @@ def test_a_params_file_with_a_car_table_is_used(real_runs, tmp_path):
     assert len(read_telemetry(out / "telemetry.csv")["t_s"]) == 91
 
 
+def test_a_params_file_without_a_preset_line_is_on_top_of_preset(real_runs, tmp_path):
+    """--params means what it means on every command: on top of the file's preset line, else of --preset."""
+    import dataclasses
+
+    from controller.params import load_params
+
+    params = tmp_path / "car.toml"
+    params.write_text("[steering]\ndesired_range_m = 0.35\n[car]\nwatchdog_s = 0.4\n")
+    for preset_options, name in (([], "flown2019"), (["--preset", "paper"], "paper")):
+        out = tmp_path / name
+        assert main(["run", "--dry-run", "--params", str(params), *preset_options,
+                     "--source", str(real_runs / "leftTurnKalman"), "--log", str(out)]) == 0
+        base = preset(name)
+        expected = dataclasses.replace(base, steering=dataclasses.replace(base.steering, desired_range_m=0.35))
+        assert load_params(out / "params.toml") == expected  # the params the drive ran with
+
+
 @pytest.mark.parametrize("argv, message", [
     (["--source", "{runs}/leftTurnKalman"], "only played with --dry-run"),
     (["--dry-run", "--source", "{runs}/leftTurnKalman", "--save-frames"], "--save-frames needs --log"),

@@ -176,3 +176,22 @@ def test_any_toml_value_in_any_field_is_accepted_or_a_value_error(section, data)
             params_from_dict({section: table})
     except ValueError as err:
         assert section in str(err) and len(str(err)) < 600
+
+
+def test_with_kalman_switches_only_the_filter():
+    flown = preset("flown2019")
+    off = flown.with_kalman(False)
+    assert not off.tracker.enabled and off.with_kalman(True) == flown
+    assert dataclasses.replace(off.tracker, enabled=True) == flown.tracker and off.steering == flown.steering
+
+
+def test_the_one_toml_writer_reads_back_every_kind_of_value():
+    import tomllib
+
+    from controller.tomlfile import dumps_tables
+
+    tables = {"a": {"quote": 'say "hi" \\ bye', "flag": False, "n": 3, "x": 0.1 + 0.2, "xs": [1.5, -2.0]},
+              "b": {"words": ["systemctl", "poweroff"], "big": 1e300}}
+    text = dumps_tables(tables, "two lines\nof header")
+    assert text.startswith("# two lines\n# of header\n\n[a]\n") and "\n\n[b]\n" in text
+    assert tomllib.loads(text) == tables

@@ -25,7 +25,7 @@ SUMMARY_KEYS = {"mean_range_m", "rms_range_error_m", "rms_angle_deg", "visible_f
 
 
 def _params(kalman: bool):
-    return dataclasses.replace(PAPER, tracker=dataclasses.replace(PAPER.tracker, enabled=kalman))
+    return PAPER.with_kalman(kalman)
 
 
 def _summary(name: str, kalman: bool, **kw) -> dict:
@@ -86,7 +86,7 @@ def test_left_turn_the_filter_finds_the_leader_again_the_raw_law_never(name):
     base = preset(name)
     runs = {}
     for kalman in (True, False):
-        params = dataclasses.replace(base, tracker=dataclasses.replace(base.tracker, enabled=kalman))
+        params = base.with_kalman(kalman)
         runs[kalman] = [run(RunConfig(get_scenario("left-turn"), params, seed=s)).summary for s in SEEDS]
     assert all(s["longest_blind_s"] >= 0.5 for s in runs[True])          # the truck did leave the view
     assert sum(not s["lost_at_end"] for s in runs[True]) >= 3
@@ -197,7 +197,7 @@ def test_summary_and_params_toml_say_how_to_run_it_again(tmp_path):
     assert (summary["latency_s"], summary["jitter_s"], summary["camera_hz"]) == (0.05, 0.01, 12.0)
     params = load_params(out / "params.toml")  # every field, whatever the base
     expected = load_params(given, base=preset("flown2019"))
-    assert params == dataclasses.replace(expected, tracker=dataclasses.replace(expected.tracker, enabled=False))
+    assert params == expected.with_kalman(False)
     assert load_physics(out / "params.toml") == dataclasses.replace(model_physics(), battery_emf_v=8.5)
     # the recorded params and camera give the same telemetry bytes again
     again = RunConfig(get_scenario("straight"), params, CameraConfig(rate_hz=12.0, jitter_s=0.01, latency_s=0.05),
