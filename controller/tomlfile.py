@@ -115,12 +115,12 @@ def toml_value(value: Any) -> str:
 def dumps_tables(tables: Mapping[str, Mapping[str, Any]], header: Optional[str] = None) -> str:
     """TOML text of ``{table: {key: value}}``, the tables a blank line apart; ``header`` as comment lines on top.
 
-    >>> print(dumps_tables({"twin": {"tyre_friction": 0.85, "pwm_on_enable": False}}, "fitted"), end="")
-    # fitted
+    >>> print(dumps_tables({"car": {"watchdog_s": 0.4, "buttons_pull_up": False}}, "mine"), end="")
+    # mine
     <BLANKLINE>
-    [twin]
-    tyre_friction = 0.85
-    pwm_on_enable = false
+    [car]
+    watchdog_s = 0.4
+    buttons_pull_up = false
     """
     comment = "".join(f"# {line}\n" for line in header.splitlines()) + "\n" if header else ""
     blocks = ["".join([f"[{name}]\n", *(f"{k} = {toml_value(v)}\n" for k, v in values.items())])
