@@ -70,7 +70,7 @@ def words(default: tuple[str, ...], eq: str) -> Any:
     return field(default=default, metadata={"eq": eq, "words": True})
 
 
-def flag(default: bool, eq: str) -> Any:
+def flag(default: Any, eq: str) -> Any:
     """A true/false field."""
     return field(default=default, metadata={"eq": eq, "flag": True})
 

@@ -23,7 +23,6 @@ from typing import Optional, Sequence
 import numpy as np
 
 from controller.follower import Follower
-from controller.car.config import car_params_of
 from controller.params import Params
 from controller.params_choice import choose_params
 from controller.perception import Detection, measurement, not_visible
@@ -182,6 +181,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    from controller.car.config import car_params_of  # only the command checks [car]; importing replay loads no car
+
     args = _parser().parse_args(argv)
     try:
         run = load_run(args.run_dir)
