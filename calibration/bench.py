@@ -1,25 +1,31 @@
-"""The calibration's benchmark: wall time and twin evaluations of ``twin calibrate``, and the fidelity targets.
+"""The calibration's benchmark: wall time and twin evaluations of ``twin calibrate``, the recorded runs'
+fidelity targets, and the twin's open-loop runs against Section III's measurements (``measurements_2019.toml``).
 
     python -m calibration.bench
 
 The goal is under 60 s of wall time for the default calibration (Section III and the two 2019 runs) on
-this machine. The second table is the fidelity target of the recorded runs: in every duty bin with at
-least 10 real frame pairs the fitted twin's yaw rate within 15 % of the real car's (the default fit's).
+this machine; ``--no-runs`` from ``twin_section3.toml`` is timed too. The runs' rows are the fidelity
+target against the default fit: in every duty bin with at least 10 real frame pairs the twin's yaw rate
+within 15 % of the real car's. The open-loop rows measure each straight run and spin of the measurements
+file with the supply solved every ``SUPPLY_BLOCK_STEPS`` and, as before blocks, every step: the two must
+agree within 0.5 %.
 """
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 from twin.gl import choose_backend
 
 choose_backend()  # a program: the OpenGL backend before MuJoCo loads
-from pathlib import Path
-
-from calibration.calibrate import MAX_EVALUATIONS, Calibration, calibrate
-from calibration.measurements import load_measurements
-from calibration.replay_duties import bins_verdict
-from controller.params import preset
-from twin.physics_params import FollowerPhysics, load_physics, model_physics
+from calibration.calibrate import MAX_EVALUATIONS, Calibration, calibrate  # noqa: E402
+from calibration.measurements import Measurements, load_measurements  # noqa: E402
+from calibration.replay_duties import TOLERANCE_FRAC, bins_verdict  # noqa: E402
+from controller.params import preset  # noqa: E402
+from twin.bench_table import table_head, table_row  # noqa: E402
+from twin.open_loop import measure_motion  # noqa: E402
+from twin.physics import SUPPLY_BLOCK_STEPS, TwinPhysics  # noqa: E402
+from twin.physics_params import FollowerPhysics, load_physics, model_physics  # noqa: E402
 
 GOAL_S = 60.0
 SECTION3 = Path(__file__).with_name("twin_section3.toml")
@@ -37,45 +43,59 @@ def starts() -> list[tuple[str, FollowerPhysics]]:
     return [("from the model's defaults", defaults), ("from a start 15 % / 2x off", far)]
 
 
-def _row(label: str, value: str, target: str) -> str:
-    return f"| {label:<40} | {value:>26} | {target:<16} |"
+def open_loop_rows(measurements: Measurements) -> list[tuple[str, str, float, float]]:
+    """Section III's open-loop runs on the model's twin: (label, measured, with supply blocks, every step)."""
+    runs = [(f"speed at duty {s.duty:g}", s.duty, s.duty, "speed_mps",
+             f"{s.speed_mps:g} +- {s.sigma_mps:g} m/s") for s in measurements.straight]
+    runs += [(f"spin, left {s.duty_left:g} / right {s.duty_right:g} (CCW +)", s.duty_left, s.duty_right,
+              "yaw_rate_dps", f"{s.yaw_rate_dps:g} +- {s.sigma_dps:g} deg/s") for s in measurements.spin]
+    physics = TwinPhysics.from_world()
+    rows = []
+    for label, left, right, what, measured in runs:
+        physics.set_supply_block_steps(SUPPLY_BLOCK_STEPS)
+        new = getattr(measure_motion(physics, left, right), what)
+        physics.set_supply_block_steps(1)
+        rows.append((label, measured, new, getattr(measure_motion(physics, left, right), what)))
+    physics.set_supply_block_steps(SUPPLY_BLOCK_STEPS)
+    return rows
 
 
-def _bin_row(run: str, b: dict) -> str:
-    verdict = ("yes" if b["within_true"] else "NO") if b["judged"] else "- (under 10 frames)"
-    return (f"| {run:<28} | {b['duty_left_median']:4.2f} / {b['duty_right_median']:4.2f} | {b['real_frames']:6d} | "
-            f"{b['real_median_dps']:+10.1f} | {b['twin_true_median_dps']:+10.1f} | {verdict:<19} |")
-
-
-def targets_table(result: Calibration) -> str:
-    """The runs' duty bins against the fitted twin, and each run's verdict line."""
-    lines = [f"| {'run (the fitted twin)':<28} | {'duties L/R':<11} | frames | real deg/s | twin deg/s | "
-             f"{'within 15 %':<19} |", "|" + "|".join("-" * n for n in (30, 13, 8, 12, 12, 21)) + "|"]
+def target_rows(result: Calibration) -> list[str]:
+    """Each run's duty bins against the fitted twin's true rate, then the run's verdict line."""
+    lines = table_head("recorded runs against the default fit", "real median (frames)")
     verdicts = []
     for run, bins in result.run_bins.items():
-        lines += [_bin_row(run, b) for b in bins]
+        for b in bins:
+            verdict = ("yes" if b["within_true"] else "NO") if b["judged"] else "- (under 10 frames)"
+            lines.append(table_row(f"  {run} {b['duty_left_median']:.2f} / {b['duty_right_median']:.2f}",
+                                   f"{b['twin_true_median_dps']:+.1f} deg/s",
+                                   f"{b['real_median_dps']:+.1f} deg/s ({b['real_frames']})",
+                                   f"{100 * TOLERANCE_FRAC:g} %: {verdict}"))
         verdicts.append(f"{run}: {bins_verdict(bins)}")
-    return "\n".join(lines + verdicts)
+    return lines + verdicts
 
 
 def main() -> None:
     """Print the benchmark tables."""
     measurements = load_measurements()
-    lines = [_row("twin calibrate (Section III and runs)", "wall s, evaluations, rows", "target"),
-             _row("-" * 40, "-" * 26, "-" * 16)]
-    results = []
+    lines = table_head("twin calibrate (Section III and the runs)", "evaluations, rows within")
     cases = [(label, measurements, start) for label, start in starts()]
     cases.append(("--no-runs, from twin_section3.toml", dataclasses.replace(measurements, run=()),
                   load_physics(SECTION3)))
+    results = []
     for label, measured, start in cases:
         result = calibrate(measured, preset("paper"), start)
         results.append(result)
         within = sum(row.within for row in result.rows)
-        value = f"{result.wall_s:.1f} s, {result.fit.evaluations}/{MAX_EVALUATIONS}, {within}/{len(result.rows)}"
-        lines.append(_row(label, value, f"< {GOAL_S:g} s"))
+        lines.append(table_row(label, f"{result.wall_s:.1f} s",
+                               f"{result.fit.evaluations}/{MAX_EVALUATIONS}, {within}/{len(result.rows)}",
+                               f"< {GOAL_S:g} s"))
+    lines += target_rows(results[0])
+    lines += table_head("open loop against Section III (measured)", "supply solved every step")
+    for label, measured, new, old in open_loop_rows(measurements):
+        change = f"{100 * (new - old) / abs(old):+.3f} %" if abs(old) > 1e-6 else f"{new - old:+.4f}"
+        lines.append(table_row(f"  {label}", f"{new:.4f}", f"{old:.4f} ({change})", measured))
     print("\n".join(lines))
-    print()
-    print(targets_table(results[0]))
 
 
 if __name__ == "__main__":

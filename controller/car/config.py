@@ -17,11 +17,13 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Callable, Optional
 
-from controller.params import (
-    Params, check_fields, flag, integer, number, params_from_dict, replace_from_table, words,
-)
-from controller.tomlfile import load_toml
+from controller.fields import check_fields, flag, integer, number, replace_from_table, words
+from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
+from controller.params import OTHER_OWNERS, Params, ParamsFile, read_params_file
 
+TABLE = "car"
+"""The car's table of a params file (one of the tables the controller leaves to its owners)."""
+assert TABLE in OTHER_OWNERS
 BCM_PINS = (0, 27)
 """Lowest and highest GPIO number (BCM) on the Pi's 40-pin header."""
 
@@ -81,9 +83,9 @@ class CarParams:
     """The shutdown command is killed, and the failure logged, when it has not ended after this long."""
     turn_led_min_duty_diff: float = number(0.05, "duty", 0, 1, "Section III")
     """A turn signal lights when the two duties differ by more than this."""
-    camera_width_px: int = integer(80, "px", 1, 4096, "Section V")
-    """Frame width delivered to the controller (the report's 80x60, Section V)."""
-    camera_height_px: int = integer(60, "px", 1, 4096, "Section V")
+    camera_width_px: int = integer(FRAME_WIDTH_PX, "px", 1, 4096, "Section V")
+    """Frame width delivered to the controller (the report's 80x60, Section V: ``controller.frame_size``)."""
+    camera_height_px: int = integer(FRAME_HEIGHT_PX, "px", 1, 4096, "Section V")
     """Frame height delivered to the controller."""
     camera_rate_hz: float = number(30.0, "Hz", 0, 1000, "Section V", low_open=True)
     """Fixed sensor frame rate; above the loop's 10-15 Hz so the loop, not the camera, sets the pace."""
@@ -116,17 +118,21 @@ def options_for(device: Callable[..., Any], car: CarParams) -> dict[str, Any]:
 
 def car_params_from_dict(values: Any, base: Optional[CarParams] = None) -> CarParams:
     """CarParams from the ``[car]`` table; missing keys keep ``base``'s values."""
-    return replace_from_table(base or CarParams(), "car", values)
+    return replace_from_table(base or CarParams(), TABLE, values)
 
 
-def load_config(path: str | Path, base: Optional[Params] = None) -> tuple[Params, CarParams]:
-    """The controller's params and the ``[car]`` table of one TOML file.
+def car_params_of(file: Optional[ParamsFile]) -> CarParams:
+    """The ``[car]`` table of a params file read once (the defaults without a file or a table).
 
     Raises ``ValueError`` naming the file and the bad entry.
     """
-    def build(data: dict[str, Any]) -> tuple[Params, CarParams]:
-        data = dict(data)
-        car_table = data.pop("car", {})
-        return params_from_dict(data, base), car_params_from_dict(car_table)
+    return CarParams() if file is None else file.owned(TABLE, car_params_from_dict)
 
-    return load_toml(path, build, "params")
+
+def load_config(path: str | Path, base: Optional[Params] = None) -> tuple[Params, CarParams]:
+    """The controller's params (on top of the file's preset line, else ``base``) and the ``[car]`` table of one file.
+
+    Raises ``ValueError`` naming the file and the bad entry.
+    """
+    file = read_params_file(path)
+    return file.params(base), car_params_of(file)
