@@ -9,7 +9,7 @@ and equation are in its field's metadata
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -89,7 +89,7 @@ class Run:
     """A recorded run (``telemetry.csv`` and ``frames.npz``): its yaw rate, read from its frames, against the
     twin driven through its logged duties (``calibration.run_fit``)."""
 
-    path: Path
+    path: Path = field(metadata={"unit": "run folder", "eq": "Eq. 6"})
     """The run folder (a relative path in the file is relative to the file's folder)."""
     sigma_dps: float = _sigma("deg/s", 3600, "Eq. 6")
     """Uncertainty of one frame's yaw rate from the odometry, at full confidence."""

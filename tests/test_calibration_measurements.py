@@ -83,4 +83,6 @@ def test_every_entry_declares_its_unit_bound_and_equation():
         for entry in entries if isinstance(entries, tuple) else (entries,):
             for f in dataclasses.fields(entry):
                 assert f.metadata["unit"] and f.metadata["eq"], f"{table.name}.{f.name}"
+                if f.name == "path":  # a [[run]]'s folder: text, checked by measurements._run
+                    continue
                 assert getattr(entry, f.name) in f.metadata["bound"] and isinstance(getattr(entry, f.name), float)

@@ -26,9 +26,9 @@ def test_only_a_ball_lost_inside_the_image_was_hidden():
 def test_a_params_file_is_read_once_on_top_of_its_preset_line_else_of_the_runs_default(real_runs, tmp_path,
                                                                                      monkeypatch):
     import controller.tomlfile
-    from calibration.reenact import RUNS2019_PHYSICS, _settings
+    from calibration.reenact import _settings
     from controller.runlog import load_run
-    from twin.physics_params import load_physics
+    from twin.physics_params import model_physics
 
     read, reads = controller.tomlfile.read_text_file, []
     monkeypatch.setattr(controller.tomlfile, "read_text_file", lambda path, *a: reads.append(path) or read(path, *a))
@@ -41,9 +41,9 @@ def test_a_params_file_is_read_once_on_top_of_its_preset_line_else_of_the_runs_d
     assert params == dataclasses.replace(flown, steering=dataclasses.replace(flown.steering, desired_range_m=0.35)
                                          ).with_kalman(False)  # the log says the filter was off
     assert source == f"{given} (--params) on preset flown2019 (the default)"
-    given.write_text('preset = "paper"\n')  # no [twin] table: the physics fitted to the 2019 runs
+    given.write_text('preset = "paper"\n')  # no [twin] table: the model's physics (fitted to the 2019 runs too)
     params, source, physics = _settings(run, str(given), "flown2019")
-    assert params == preset("paper").with_kalman(False) and physics == load_physics(RUNS2019_PHYSICS)
+    assert params == preset("paper").with_kalman(False) and physics == model_physics()
 
 
 def test_a_twin_run_re_enacted_is_itself_byte_for_byte(tmp_path):
