@@ -2,7 +2,7 @@
 import pytest
 
 from twin.drive_cli import DRIVE_STARTS, add_drive
-from twin.open_loop import ORIGIN, measure_motion
+from twin.open_loop import ORIGIN, SETTLE_S, measure_motion
 from twin.physics import TwinPhysics
 from tests.cli_support import printed_value, run_command
 
@@ -26,7 +26,8 @@ def test_drive_measures_a_spin_from_the_rooms_middle(capsys):
     assert measure_motion(TwinPhysics.from_world(), 0.0, 1.0, measure_s=2.0, start=DRIVE_STARTS[0]).bumped
     assert _run("drive", "--duty-left", "0", "--duty-right", "1", "--duration", "3.5") == 0
     out = capsys.readouterr().out
-    motion = measure_motion(TwinPhysics.from_world(), 0.0, 1.0, measure_s=2.0, start=ORIGIN)
+    # the drive's own window: the last 3.5 s - SETTLE_S (a spin at this grip still gains 0.2 % after 1 s)
+    motion = measure_motion(TwinPhysics.from_world(), 0.0, 1.0, measure_s=3.5 - SETTLE_S, start=ORIGIN)
     assert "from rest at (0, 0) m" in out
     assert printed_value(out, "yaw rate") == pytest.approx(motion.yaw_rate_dps, abs=0.1)
     # The model's spin from rest: 115.6 deg/s (2026-12-15), 11 % under Section III's 130, the conflict with the
