@@ -66,7 +66,7 @@ def target_rows(result: Calibration) -> list[str]:
     verdicts = []
     for run, bins in result.run_bins.items():
         for b in bins:
-            verdict = ("yes" if b["within_true"] else "NO") if b["judged"] else "- (under 10 frames)"
+            verdict = ("yes" if b["within_true"] else "NO") if b["judged"] else "- (under 10)"
             lines.append(table_row(f"  {run} {b['duty_left_median']:.2f} / {b['duty_right_median']:.2f}",
                                    f"{b['twin_true_median_dps']:+.1f} deg/s",
                                    f"{b['real_median_dps']:+.1f} deg/s ({b['real_frames']})",
