@@ -9,12 +9,13 @@ and equation are in its field's metadata
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+import dataclasses
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from controller.fields import REQUIRED, check_field, from_table, number
-from controller.tomlfile import brief, load_toml
+from controller.fields import REQUIRED, from_table, number, text
+from controller.tomlfile import load_toml
 
 DEFAULT_MEASUREMENTS = Path(__file__).with_name("measurements_2019.toml")
 
@@ -89,7 +90,7 @@ class Run:
     """A recorded run (``telemetry.csv`` and ``frames.npz``): its yaw rate, read from its frames, against the
     twin driven through its logged duties (``calibration.run_fit``)."""
 
-    path: Path = field(metadata={"unit": "run folder", "eq": "Eq. 6"})
+    path: Path = text(REQUIRED, "run folder", "Eq. 6")
     """The run folder (a relative path in the file is relative to the file's folder)."""
     sigma_dps: float = _sigma("deg/s", 3600, "Eq. 6")
     """Uncertainty of one frame's yaw rate from the odometry, at full confidence."""
@@ -111,20 +112,9 @@ _ARRAYS = {"straight": Straight, "spin": Spin}
 
 
 def _run(table: Any, where: str, base_dir: Path) -> Run:
-    """A ``[[run]]`` entry: ``path`` (text, relative to ``base_dir``) and ``sigma_dps`` (its field's bound)."""
-    if not isinstance(table, dict):
-        raise ValueError(f"{where}: expected a table of values, got {brief(table)}")
-    known = [f.name for f in fields(Run)]
-    unknown = sorted(set(table) - set(known))
-    if unknown:
-        raise ValueError(f"{where}.{unknown[0]}: unknown key; {where} has {sorted(known)}")
-    path = table.get("path")
-    if not isinstance(path, str) or not path:
-        raise ValueError(f"{where}.path: expected the run folder's path as text, got {brief(path)}")
-    if "sigma_dps" not in table:
-        raise ValueError(f"{where}.sigma_dps: missing")
-    check_field(f"{where}.sigma_dps", table["sigma_dps"], fields(Run)[1].metadata)
-    return Run(base_dir / path, float(table["sigma_dps"]))
+    """A ``[[run]]`` entry, its ``path`` taken relative to ``base_dir``."""
+    run = from_table(Run, where, table)
+    return dataclasses.replace(run, path=base_dir / run.path)
 
 
 def measurements_from_dict(data: dict[str, Any], base_dir: Path = Path(".")) -> Measurements:

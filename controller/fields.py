@@ -2,7 +2,7 @@
 
 Every frozen dataclass of constants (the controller's stages, the car's ``[car]`` table, the twin's
 ``[twin]`` table, the calibration's measurements) declares each field with one of ``number``,
-``integer``, ``numbers4``, ``words``, ``flag`` or ``choice``; the field's ``metadata`` holds its
+``integer``, ``numbers4``, ``text``, ``words``, ``flag`` or ``choice``; the field's ``metadata`` holds its
 ``unit``, its physical ``bound`` and the report's ``eq`` (equation or section). ``check_fields``
 checks an instance against that metadata, ``replace_from_table`` and ``from_table`` build one from
 a TOML table; every error is one ``ValueError`` naming ``table.field``.
@@ -70,6 +70,11 @@ def words(default: tuple[str, ...], eq: str) -> Any:
     return field(default=default, metadata={"eq": eq, "words": True})
 
 
+def text(default: Any, unit: str, eq: str) -> Any:
+    """A field of one non-empty string (a path, a name), with what it names as its unit."""
+    return field(default=default, metadata={"unit": unit, "eq": eq, "text": True})
+
+
 def flag(default: Any, eq: str) -> Any:
     """A true/false field."""
     return field(default=default, metadata={"eq": eq, "flag": True})
@@ -98,8 +103,8 @@ def check_number(name: str, value: Any, bound: Bound) -> None:
 def check_field(name: str, value: Any, metadata: Mapping[str, Any]) -> None:
     """``ValueError`` naming ``name`` unless ``value`` fits the field's ``metadata``.
 
-    The metadata of ``number``, ``integer``, ``numbers4``, ``words``, ``flag`` and ``choice``: a
-    ``bound`` (a tuple of bounds for a vector), ``words``, ``flag`` or ``choices``; an ``optional``
+    The metadata of ``number``, ``integer``, ``numbers4``, ``text``, ``words``, ``flag`` and ``choice``: a
+    ``bound`` (a tuple of bounds for a vector), ``text``, ``words``, ``flag`` or ``choices``; an ``optional``
     number may be None.
     """
     if "choices" in metadata:
@@ -108,6 +113,9 @@ def check_field(name: str, value: Any, metadata: Mapping[str, Any]) -> None:
     elif metadata.get("flag"):
         if not isinstance(value, bool):
             raise ValueError(f"{name}: expected true or false, got {brief(value)}")
+    elif metadata.get("text"):
+        if not isinstance(value, str) or not value:
+            raise ValueError(f"{name}: expected a non-empty string, got {brief(value)}")
     elif metadata.get("words"):
         if not isinstance(value, tuple) or not value or not all(isinstance(w, str) and w for w in value):
             raise ValueError(f"{name}: expected a non-empty list of non-empty strings, got {brief(value)}")

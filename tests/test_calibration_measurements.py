@@ -51,7 +51,7 @@ def _default():
     (lambda d: d.update(straight=[]), r"straight: expected one or more"),
     (lambda d: d["run"][0].update(sigma_dps=0), r"run\[0\]\.sigma_dps: must be in \(0, 3600\], got 0"),
     (lambda d: d["run"][0].pop("sigma_dps"), r"run\[0\]\.sigma_dps: missing"),
-    (lambda d: d["run"][1].update(path=3), r"run\[1\]\.path: expected the run folder's path as text"),
+    (lambda d: d["run"][1].update(path=3), r"run\[1\]\.path: expected a non-empty string, got 3"),
     (lambda d: d["run"][0].update(speed=1), r"run\[0\]\.speed: unknown key"),
     (lambda d: d.update(run={"path": "x"}), r"run: expected \[\[run\]\] entries"),
 ])
