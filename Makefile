@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup gl run test bench clean
+.PHONY: setup gl run test bench clean scenarios
 
 $(STAMP): pyproject.toml
 	@test -n "$(PYTHON)" || { echo "make: no python3.11 or python3 on PATH" >&2; exit 1; }
@@ -34,3 +34,12 @@ bench: gl
 
 clean:
 	rm -rf $(VENV) out build *.egg-info .pytest_cache .hypothesis
+
+# the 2019 runs' scenarios in twin/scenario_data, rebuilt from data/ (twin make-scenario)
+scenarios: gl
+	$(BIN)/twin make-scenario data/real_runs/leftTurnKalman --name left-turn-2019 \
+	  --description "the 2019 leftTurnKalman run: the truck's U-turn out of view, rebuilt from the car's log"
+	$(BIN)/twin make-scenario data/real_runs/sporadicObscurationNoKalman --name sporadic-obscuration-2019 \
+	  --description "the 2019 sporadicObscurationNoKalman run: the truck's path and the sheet's times from the log"
+	$(BIN)/twin make-scenario data/overhead/30sCircle.toml --name circle-2019 \
+	  --description "the 2019 30 s circle: 0.897 m radius, 0.310 m/s, counter-clockwise (overhead video)"

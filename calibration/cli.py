@@ -132,10 +132,30 @@ def _motion_fit(args: argparse.Namespace) -> int:
     return 0
 
 
+# ---------------------------------------------------------------- scenarios from the 2019 data
+
+def _make_scenario(args: argparse.Namespace) -> int:
+    from calibration.scenario_make import make_scenario
+    from twin.scenario_file import SCENARIO_DIR, write_scenario
+
+    out = args.out or SCENARIO_DIR
+    if not out.is_dir():
+        raise ValueError(f"--out {out}: no such folder")
+    scenario = make_scenario(args.source, args.name, args.description)
+    path = write_scenario(scenario, out, f"Written by `twin make-scenario {args.source} --name {args.name}` "
+                                         "(calibration/scenario_make.py): regenerate it, do not edit it.")
+    print(f"{scenario.name}: {scenario.duration_s:.2f} s, "
+          + (f"truck path of {len(scenario.leader_path.t_s)} rows" if scenario.leader_path is not None
+             else f"{len(scenario.segments)} segment(s)")
+          + f", {len(scenario.sheet_raised_s)} sheet span(s); wrote {path}")
+    return 0
+
+
 # ---------------------------------------------------------------- wiring
 
 def add_commands(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``calibrate``, ``camera-fit``, ``motion-fit``, ``replay-duties``, ``overhead-track`` and ``reenact``."""
+    """Add ``calibrate``, ``camera-fit``, ``motion-fit``, ``replay-duties``, ``overhead-track``, ``reenact`` and
+    ``make-scenario``."""
     cal = subparsers.add_parser("calibrate", help="fit the twin to measurements, then the controller to the twin")
     cal.add_argument("--measurements", type=Path, help="measurements TOML (default: the report's Section III)")
     _add_base_options(cal, "params file to start from: its [twin] table and controller tables")
@@ -167,3 +187,11 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
 
     from calibration.reenact_cli import add_reenact
     add_reenact(subparsers)
+
+    make = subparsers.add_parser("make-scenario", help="a scenario data file from a recorded run folder (its "
+                                                       "truck path, start, sheet) or an overhead circle's TOML")
+    make.add_argument("source", type=Path, help="run folder, or an overhead calibration .toml with [circle.truck]")
+    make.add_argument("--name", required=True, help="the scenario's name (`twin run NAME`)")
+    make.add_argument("--description", help="one line for `twin list`")
+    make.add_argument("--out", type=Path, help="folder of NAME.toml (default: the twin's twin/scenario_data)")
+    make.set_defaults(handler=_make_scenario)

@@ -34,7 +34,8 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
 def add_commands(subparsers: argparse._SubParsersAction) -> None:
     """Add ``run``, ``render``, ``report`` and ``list`` to the ``twin`` subparsers."""
     run = subparsers.add_parser("run", help="run a scenario in closed loop with the controller")
-    run.add_argument("scenario", help="circle, left-turn, sporadic-obscuration or straight (see `twin list`)")
+    run.add_argument("scenario", help="circle, left-turn, sporadic-obscuration, straight, or a 2019 one: "
+                                     "circle-2019, left-turn-2019, sporadic-obscuration-2019 (see `twin list`)")
     run.add_argument("--no-kalman", action="store_true", help="steer from the raw measurement (filter off)")
     run.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's; at most an hour)")
     run.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
@@ -50,7 +51,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     render.add_argument("--overhead-factor", type=int, default=1, help="overhead frames per camera frame (default 1)")
     render.add_argument("--quiet", action="store_true", help="no progress bar")
     render.set_defaults(handler=_render)
-    report = subparsers.add_parser("report", help="the report's five Fig. 5 tests: videos, figure, table")
+    report = subparsers.add_parser("report", help="the report's five Fig. 5 tests, invented and 2019: videos, figures, tables")
     report.add_argument("--out", type=Path, default=Path("out/report"), help="output folder (default out/report)")
     _add_run_options(report)
     report.set_defaults(handler=_report)
@@ -136,18 +137,18 @@ def _render(args: argparse.Namespace) -> None:
 
 
 def _report(args: argparse.Namespace) -> None:
-    from twin.report import write_report
+    from twin.report import REPORT_FIGURES, write_report
 
     _check_options(args)
     params, physics, camera = _params_and_camera(args)
     path = write_report(args.out, params, camera, args.seed, physics=physics, preset_name=args.preset,
                         params_path=args.params, overhead_factor=args.overhead_factor,
                         progress=_progress(args), on_run=lambda result: print(_one_line(result.summary)))
-    print(f"wrote {path} and {args.out / 'fig5.png'}")
+    print(f"wrote {path} and {', '.join(str(args.out / f.file) for f in REPORT_FIGURES)}")
 
 
 def _list(args: argparse.Namespace) -> None:
     from twin.scenarios import SCENARIOS
 
     for scenario in SCENARIOS.values():
-        print(f"{scenario.name:22s} {scenario.duration_s:4.0f} s  {scenario.description}")
+        print(f"{scenario.name:26s} {scenario.duration_s:4.0f} s  {scenario.description}")

@@ -1,9 +1,11 @@
-"""``twin report``: the report's five tests (Fig. 5) run in the twin, with videos, one figure and a table.
+"""``twin report``: the report's five tests (Fig. 5) run in the twin, with videos, figures and tables.
 
 The tests: the 30 s circle with the filter, the left turn with and without it, the
-sporadic obscuration with and without it. Each goes to ``OUT/<name>/`` (telemetry,
-summary, frames, range_angle.png, run.mp4); ``OUT/fig5.png`` lays them out like Fig. 5
-and ``OUT/report.md`` tabulates their summary numbers.
+sporadic obscuration with and without it, twice: on the invented scenarios and on those
+rebuilt from the 2019 runs (``circle-2019``, ``left-turn-2019``, ``sporadic-obscuration-2019``).
+Each goes to ``OUT/<name>/`` (telemetry, summary, frames, range_angle.png, run.mp4);
+``OUT/fig5.png`` and ``OUT/fig5_2019.png`` lay them out like Fig. 5 and ``OUT/report.md``
+tabulates their summary numbers.
 """
 from __future__ import annotations
 
@@ -37,7 +39,34 @@ FIG5_TESTS = (
     ReportTest("sporadic-obscuration-no-kalman", "sporadic obscuration, Kalman off", "sporadic-obscuration", False),
 )
 
-REPORT_OUTPUTS = ("fig5.png", "report.md")
+FIG5_2019_TESTS = (
+    ReportTest("circle-2019-kalman", "2019 30 s circle, Kalman on", "circle-2019", True),
+    ReportTest("left-turn-2019-kalman", "2019 left turn, Kalman on", "left-turn-2019", True),
+    ReportTest("left-turn-2019-no-kalman", "2019 left turn, Kalman off", "left-turn-2019", False),
+    ReportTest("sporadic-obscuration-2019-kalman", "2019 sporadic obscuration, Kalman on", "sporadic-obscuration-2019",
+               True),
+    ReportTest("sporadic-obscuration-2019-no-kalman", "2019 sporadic obscuration, Kalman off",
+               "sporadic-obscuration-2019", False),
+)
+"""The same five tests on the scenarios rebuilt from the 2019 runs (``twin/scenario_data``)."""
+
+
+@dataclass(frozen=True)
+class ReportFigure:
+    """One Fig. 5 figure of the report: its file, its heading in report.md, its tests."""
+
+    file: str
+    heading: str
+    tests: tuple[ReportTest, ...]
+
+
+REPORT_FIGURES = (
+    ReportFigure("fig5.png", "The invented scenarios", FIG5_TESTS),
+    ReportFigure("fig5_2019.png", "The scenarios rebuilt from the 2019 runs (the truck's recorded path and "
+                                  "sheet, the 30 s circle's radius, speed and direction)", FIG5_2019_TESTS),
+)
+
+REPORT_OUTPUTS = tuple(f.file for f in REPORT_FIGURES) + ("report.md",)
 """The report's own files in its folder (each test's are in its subfolder)."""
 
 TABLE_COLUMNS = (
@@ -76,22 +105,26 @@ def markdown_table(rows: Sequence[tuple[ReportTest, dict]]) -> str:
 
 
 def write_report(out_dir: Path, params: Params, camera: CameraConfig, seed: int,
-                 tests: Sequence[ReportTest] = FIG5_TESTS, preset_name: Optional[str] = None,
+                 figures: Sequence[ReportFigure] = REPORT_FIGURES, preset_name: Optional[str] = None,
                  physics: Optional[FollowerPhysics] = None, params_path: Optional[Path] = None, *,
                  overhead_factor: int = 1, progress: bool = False,
                  on_run: Optional[Callable[[RunResult], None]] = None) -> Path:
-    """Run every test into ``out_dir/<name>/`` with ``twin.run.run_and_write`` (figure and video),
-    calling ``on_run(result)`` after each, then write fig5.png and report.md."""
+    """Run every figure's tests into ``out_dir/<name>/`` with ``twin.run.run_and_write`` (figure and
+    video), calling ``on_run(result)`` after each, then write each figure's PNG and report.md."""
     with RunFolder(out_dir, clears=REPORT_OUTPUTS) as folder:
-        done: list[tuple[ReportTest, RunResult]] = []
-        for test in tests:
-            config = config_for(test, params, camera, seed, physics, preset_name, params_path)
-            done.append((test, run_and_write(config, folder.path / test.name, video=True,
-                                             overhead_factor=overhead_factor, progress=progress)))
-            if on_run is not None:
-                on_run(done[-1][1])
-        fig = fig5_figure([(t.title, r.columns) for t, r in done], params.steering.desired_range_m)
-        save_figure(fig, folder.part(folder.path / "fig5.png"))
+        sections: list[str] = []
+        for figure in figures:
+            done: list[tuple[ReportTest, RunResult]] = []
+            for test in figure.tests:
+                config = config_for(test, params, camera, seed, physics, preset_name, params_path)
+                done.append((test, run_and_write(config, folder.path / test.name, video=True,
+                                                 overhead_factor=overhead_factor, progress=progress)))
+                if on_run is not None:
+                    on_run(done[-1][1])
+            fig = fig5_figure([(t.title, r.columns) for t, r in done], params.steering.desired_range_m)
+            save_figure(fig, folder.part(folder.path / figure.file))
+            sections += [f"## {figure.heading}", "", markdown_table([(t, r.summary) for t, r in done]), "",
+                         f"![Fig. 5]({figure.file})", ""]
         lines = [
             "# The report's Fig. 5 tests in the twin",
             "",
@@ -100,10 +133,7 @@ def write_report(out_dir: Path, params: Params, camera: CameraConfig, seed: int,
             f"r_d = {params.steering.desired_range_m:g} m. Ranges and angles against the twin's truth; "
             "each test's folder holds its telemetry, summary, params, range_angle.png and run.mp4.",
             "",
-            markdown_table([(t, r.summary) for t, r in done]),
-            "",
-            "![Fig. 5](fig5.png)",
-            "",
+            *sections,
         ]
         folder.part(folder.path / "report.md").write_text("\n".join(lines))
         folder.commit()

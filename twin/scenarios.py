@@ -1,5 +1,8 @@
 """The report's tests (Section VI, Fig. 5) and a baseline, as data.
 
+Two kinds: the invented ones below (``INVENTED``), and those rebuilt from the 2019 runs, read
+from ``twin/scenario_data/`` (``twin.scenario_file``; written by ``twin make-scenario``).
+
 A scenario is where the two cars start, the leader's program (a list of segments of
 mean speed and turn radius, reached by pulsing the toy's binary controls) and when the
 black sheet is held up. The filter on or off is not part of a scenario: it is the
@@ -59,6 +62,8 @@ class Scenario:
     """Where the follower starts; None: behind the leader (``follower_start``)."""
     faults: Optional[FaultConfig] = None
     """What goes wrong in this test (``twin.faults``); a run's own faults take its place."""
+    source: Optional[str] = None
+    """Where a data scenario's numbers came from (a recorded run, an overhead calibration); None: invented."""
 
     @property
     def follower_start(self) -> Pose2D:
@@ -82,7 +87,7 @@ class Scenario:
         return any(start <= t_s < end for start, end in self.sheet_raised_s)
 
 
-SCENARIOS: dict[str, Scenario] = {
+INVENTED: dict[str, Scenario] = {
     s.name: s
     for s in (
         Scenario(
@@ -116,6 +121,17 @@ SCENARIOS: dict[str, Scenario] = {
         ),
     )
 }
+
+
+def _with_data_scenarios() -> dict[str, Scenario]:
+    """The invented scenarios, then the 2019 runs' from ``twin/scenario_data/`` (``twin.scenario_file``)."""
+    from twin.scenario_file import data_scenarios
+
+    return {**INVENTED, **{s.name: s for s in data_scenarios()}}
+
+
+SCENARIOS: dict[str, Scenario] = _with_data_scenarios()
+"""Every scenario by name: the invented ones above and the data files' (``left-turn-2019``, ...)."""
 
 
 def get_scenario(name: str) -> Scenario:
