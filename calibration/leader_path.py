@@ -122,6 +122,28 @@ def _azimuth_deg(camera_x_m: np.ndarray, camera_y_m: np.ndarray, camera_yaw_deg:
     return wrap_deg(camera_yaw_deg - np.degrees(np.arctan2(y_m - camera_y_m, x_m - camera_x_m)))
 
 
+STOP_STEPS = 21
+"""Stop placements tried in a gap the camera did not see (the share of the arc driven before the stop)."""
+
+
+def _progress(since_s: np.ndarray, gap_s: float, length_m: float, start_mps: float, end_mps: float,
+              stop: Optional[float]) -> Optional[np.ndarray]:
+    """Arc length covered at ``since_s`` into a gap of ``gap_s``: at constant speed (``stop`` None), or, the
+    toy's binary throttle, at the start's speed for ``stop`` of ``length_m``, stopped, then at the end's speed
+    to arrive on time (None when the two speeds cannot cover the arc within the gap)."""
+    if stop is None:
+        return since_s / gap_s * length_m
+    if start_mps <= 0 or end_mps <= 0:
+        return None
+    first_m = stop * length_m
+    drive_s, final_s = first_m / start_mps, (length_m - first_m) / end_mps
+    if drive_s + final_s > gap_s:
+        return None
+    resume_s = gap_s - final_s
+    return np.where(since_s < drive_s, since_s * start_mps,
+                    np.where(since_s < resume_s, first_m, first_m + (since_s - resume_s) * end_mps))
+
+
 OUT_OF_VIEW_SEARCH_DEG = 90.0
 """How far from the two-ends arc's start heading a gap's arc may start to keep an unseen ball out of view."""
 
@@ -152,26 +174,42 @@ def reconstruct(t_s: np.ndarray, camera_x_m: np.ndarray, camera_y_m: np.ndarray,
     states, _ = smooth(t_s, bx, by, seen, noise)
     x, y = states[:, 0].copy(), states[:, 1].copy()
     heading = np.arctan2(states[:, 3], states[:, 2])
+    speed = np.hypot(states[:, 2], states[:, 3])
     for first, last in blind_runs(seen):
         before, after = first - 1, last + 1
         if before < 0 or after >= len(t_s):
             continue  # an open end: the smoother's constant-velocity run is the only model there
         start_xy, end_xy = states[before, :2], states[after, :2]
-        frac = (t_s[first:after] - t_s[before]) / (t_s[after] - t_s[before])
+        since_s, gap_s = t_s[first:after] - t_s[before], t_s[after] - t_s[before]
         _, _, start_heading = arc(start_xy, heading[before], end_xy, heading[after])
+        stops = [None]  # constant speed over the gap
         if view_deg is not None and not hidden[first:after].any():
             gap = slice(first, after)
+            stops += list(np.linspace(1.0, 0.0, STOP_STEPS))
 
-            def in_view(h: float) -> int:
+            def fit(h: float, stop: Optional[float]) -> tuple[int, float]:
+                """Unseen frames in view, and how far the stop moves the truck from the constant-speed arc."""
                 length, curvature = _arc_from(start_xy, h, end_xy)
-                gx, gy, _ = _along_arc(start_xy, h, curvature, frac * length)
+                s_m = _progress(since_s, gap_s, length, speed[before], speed[after], stop)
+                if s_m is None:
+                    return len(since_s) + 1, math.inf  # the truck cannot cover the arc with that stop
+                gx, gy, _ = _along_arc(start_xy, h, curvature, s_m)
                 az = _azimuth_deg(cam_x[gap], cam_y[gap], cam_yaw[gap], gx, gy)
-                return int(np.sum((az >= view_deg[0]) & (az <= view_deg[1])))
+                departure = float(np.max(np.abs(s_m - since_s / gap_s * length)))
+                return int(np.sum((az >= view_deg[0]) & (az <= view_deg[1]))), departure
 
             offsets = np.radians(np.linspace(-OUT_OF_VIEW_SEARCH_DEG, OUT_OF_VIEW_SEARCH_DEG, 181))
-            start_heading += min(offsets, key=lambda d: (in_view(start_heading + d), abs(d)))
+
+            def key(c: tuple[float, int]) -> tuple[int, float, float]:
+                unseen_in_view, departure = fit(start_heading + c[0], stops[c[1]])
+                return unseen_in_view, abs(c[0]), departure
+
+            best = min(((d, i) for d in offsets for i in range(len(stops))), key=key)
+            start_heading += best[0]
+            stops = [stops[best[1]]]
         length, curvature = _arc_from(start_xy, start_heading, end_xy)
-        gx, gy, gh = _along_arc(start_xy, start_heading, curvature, frac * length)
+        s_m = _progress(since_s, gap_s, length, speed[before], speed[after], stops[0])
+        gx, gy, gh = _along_arc(start_xy, start_heading, curvature, s_m)
         x[first:after], y[first:after], heading[first:after] = gx, gy, gh
     x -= ball_ahead_m * np.cos(heading)
     y -= ball_ahead_m * np.sin(heading)

@@ -87,3 +87,28 @@ def test_a_gap_the_camera_did_not_see_is_filled_out_of_its_view():
     assert bent.x_m[~gap].tolist() == straight.x_m[~gap].tolist()  # the seen part is not touched
     hidden = reconstruct(t_s, zeros, zeros, zeros, visible, range_m, angle_deg, 0.0, view_deg=view, hidden=gap)
     assert hidden.x_m.tolist() == straight.x_m.tolist()  # a ball behind the sheet stays where it was going
+
+
+def test_a_truck_that_outran_the_view_and_stopped_is_filled_with_a_stop():
+    """The toy's binary throttle: the truck runs left out of a slowly turning camera's view at 0.8 m/s,
+    stops for 0.6 s, goes on at 0.2 m/s and is caught again. One arc at constant speed lags behind it
+    and stays in view; driving at the start's speed, stopping, then at the end's keeps it out of view."""
+    t_s = np.arange(0.0, 4.0, 0.1)
+    y = np.where(t_s < 0.8, 0.4 + 0.8 * t_s, np.where(t_s < 1.4, 1.04, 1.04 + 0.2 * (t_s - 1.4)))
+    x, zeros = np.ones_like(t_s), np.zeros_like(t_s)
+    yaw = 10.0 * t_s  # the camera at the origin pivots left at 10 deg/s
+    angle = yaw - np.degrees(np.arctan2(y, x))  # clockwise of the camera's heading (Eq. 2)
+    view = (-29.2, 20.3)
+    visible = angle >= view[0]
+    gap = ~visible
+    assert gap.sum() == 18  # 0.3 to 2.0 s
+
+    def in_view(path):
+        az = yaw - np.degrees(np.arctan2(path.y_m, path.x_m))
+        return int(np.sum(az[gap] >= view[0]))
+
+    constant = reconstruct(t_s, zeros, zeros, yaw, visible, np.hypot(x, y), angle, 0.0)
+    stopped = reconstruct(t_s, zeros, zeros, yaw, visible, np.hypot(x, y), angle, 0.0, view_deg=view)
+    assert in_view(constant) == 6 and in_view(stopped) == 0
+    err_constant, err_stopped = (np.hypot(p.x_m - x, p.y_m - y)[gap].max() for p in (constant, stopped))
+    assert err_stopped < 0.15 < 0.25 < err_constant  # measured: 0.127 m against 0.297 m
