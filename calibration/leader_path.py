@@ -5,7 +5,8 @@ plus the logged range and angle (Eq. 13-14) put the ball on the floor wherever i
 A Rauch-Tung-Striebel smoother (filterpy) on a constant-velocity model smooths those
 sightings; each blind span is filled with one arc of constant speed and curvature, the toy
 truck's binary drive and steering (Section III), fitted to the smoothed poses at both ends
-of the gap. The result is a ``twin.leader_path.LeaderPath`` (``leader_path.csv``).
+of the gap; where the camera did not see a ball it could have seen, the arc may hold a stop
+(binary throttle: the start's speed, stopped, the end's speed). The result is a ``twin.leader_path.LeaderPath`` (``leader_path.csv``).
 """
 from __future__ import annotations
 

@@ -56,8 +56,9 @@ def test_run_writes_telemetry_summary_and_frames(tmp_path):
 
 
 def test_every_scenario_keeps_its_leader_within_the_followers_speed():
-    for scenario in SCENARIOS.values():
-        assert max(abs(s.speed_mps) for s in scenario.segments) < 0.52  # Section III top speed
+    for scenario in SCENARIOS.values():  # those driven by a program (a recorded path is where the truck was)
+        assert scenario.segments or scenario.leader_path is not None
+        assert not scenario.segments or max(abs(s.speed_mps) for s in scenario.segments) < 0.52  # Section III top speed
 
 
 @pytest.fixture(scope="module")

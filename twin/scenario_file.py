@@ -26,15 +26,16 @@ rebuilds them from a run folder or an overhead calibration; ``calibration.scenar
     turn_radius_m = 0.897                  # positive to the left; inf straight
 
 Floats are written with ``repr`` (exact round trip). ``twin`` reads these files only; it never
-imports ``calibration``.
+imports ``calibration``. They are parsed with ``tomllib`` here rather than ``controller.tomlfile``:
+``twin list`` reads them, and importing ``controller`` loads filterpy and SciPy.
 """
 from __future__ import annotations
 
 import math
+import tomllib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from controller.tomlfile import brief, load_toml
 from twin.leader_path import read_leader_path
 from twin.pose import Pose2D
 
@@ -49,6 +50,14 @@ _KEYS = {"name", "description", "source", "duration_s", "sheet_raised_s", "leade
          "leader_start", "segment"}
 _POSE_KEYS = ("x_m", "y_m", "yaw_deg")
 _SEGMENT_KEYS = ("duration_s", "speed_mps", "turn_radius_m")
+MAX_FILE_BYTES = 1 << 16
+"""A scenario file is a few hundred bytes (its path is a CSV beside it)."""
+
+
+def brief(value: Any) -> str:
+    """``repr(value)`` cut to 60 characters for an error message."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:60] + "..."
 
 
 def _number(value: Any, where: str, *, allow_inf: bool = False) -> float:
@@ -135,7 +144,15 @@ def read_scenario(path: str | Path) -> Scenario:
                         sheet_raised_s=_spans(tables.get("sheet_raised_s", []), duration),
                         leader_path=leader_path, start=start, source=_text(tables, "source") or None)
 
-    return load_toml(path, build, "scenario")
+    try:
+        data = path.read_bytes()
+        if len(data) > MAX_FILE_BYTES:
+            raise ValueError(f"larger than {MAX_FILE_BYTES} bytes, too large for a scenario file")
+        return build(tomllib.loads(data.decode("utf-8-sig")))
+    except OSError as err:
+        raise ValueError(f"{path}: cannot read a scenario ({err.strerror or err})") from None
+    except (ValueError, UnicodeDecodeError) as err:  # tomllib.TOMLDecodeError is a ValueError
+        raise ValueError(f"{path}: {str(err)[:300]}") from None
 
 
 def data_scenarios(folder: Path = SCENARIO_DIR) -> tuple[Scenario, ...]:
