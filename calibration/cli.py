@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import re
 import sys
 from pathlib import Path
 from typing import Optional
@@ -139,6 +140,8 @@ def _make_scenario(args: argparse.Namespace) -> int:
     from twin.scenario_file import SCENARIO_DIR, write_scenario
 
     out = args.out or SCENARIO_DIR
+    if not re.fullmatch(r"[a-z0-9][a-z0-9_-]*", args.name):
+        raise ValueError(f"--name {args.name!r}: expected lower-case letters, digits, '-' and '_' (a file name)")
     if not out.is_dir():
         raise ValueError(f"--out {out}: no such folder")
     scenario = make_scenario(args.source, args.name, args.description)

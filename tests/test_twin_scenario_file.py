@@ -98,3 +98,19 @@ def test_the_report_and_the_claims_spec_run_the_2019_scenarios(tmp_path):
     report = write_report(tmp_path, preset("paper"), CameraConfig(), 0, figures=(one,)).read_text()
     assert "## The 2019 runs" in report and "| 2019 sporadic obscuration, Kalman on |" in report
     assert (tmp_path / "fig5_2019.png").is_file() and (tmp_path / FIG5_2019_TESTS[3].name / "run.mp4").is_file()
+
+
+def test_make_scenario_writes_a_scenario_twin_run_reads(real_runs, tmp_path, capsys):
+    run_dir = str(real_runs / "sporadicObscurationNoKalman")
+    assert main(["make-scenario", run_dir, "--name", "my-run", "--out", str(tmp_path)]) == 0
+    assert "my-run: 7.02 s, truck path of 81 rows, 5 sheet span(s)" in capsys.readouterr().out
+    mine = read_scenario(tmp_path / "my-run.toml")
+    assert (tmp_path / "my-run.leader_path.csv").is_file() and mine.description == "rebuilt from sporadicObscurationNoKalman"
+    assert mine.sheet_raised_s == get_scenario("sporadic-obscuration-2019").sheet_raised_s
+    for argv, message in ((["README.md", "--name", "x"], "expected a run folder or an overhead calibration .toml"),
+                          ([run_dir, "--name", "a/b"], "--name 'a/b': expected lower-case"),
+                          ([str(REPO / "data" / "overhead" / "leftTurnKalman.toml"), "--name", "x",
+                            "--out", str(tmp_path)], "expected a [circle.truck] table")):
+        assert main(["make-scenario", *argv]) == 2
+        err = capsys.readouterr().err.strip()
+        assert message in err and "\n" not in err

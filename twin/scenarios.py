@@ -125,9 +125,14 @@ INVENTED: dict[str, Scenario] = {
 
 def _with_data_scenarios() -> dict[str, Scenario]:
     """The invented scenarios, then the 2019 runs' from ``twin/scenario_data/`` (``twin.scenario_file``)."""
-    from twin.scenario_file import data_scenarios
+    from twin.scenario_file import SCENARIO_DIR, data_scenarios
 
-    return {**INVENTED, **{s.name: s for s in data_scenarios()}}
+    scenarios = dict(INVENTED)
+    for scenario in data_scenarios():
+        if scenario.name in scenarios:
+            raise ValueError(f"{SCENARIO_DIR}: two scenarios are named {scenario.name!r}")
+        scenarios[scenario.name] = scenario
+    return scenarios
 
 
 SCENARIOS: dict[str, Scenario] = _with_data_scenarios()
