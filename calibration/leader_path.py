@@ -6,7 +6,8 @@ A Rauch-Tung-Striebel smoother (filterpy) on a constant-velocity model smooths t
 sightings; each blind span is filled with one arc of constant speed and curvature, the toy
 truck's binary drive and steering (Section III), fitted to the smoothed poses at both ends
 of the gap; where the camera did not see a ball it could have seen, the arc may hold a stop
-(binary throttle: the start's speed, stopped, the end's speed). The result is a ``twin.leader_path.LeaderPath`` (``leader_path.csv``).
+(binary throttle: the start's speed, stopped, the end's speed). The result is a
+``twin.leader_path.LeaderPath`` (``leader_path.csv``).
 """
 from __future__ import annotations
 
@@ -160,7 +161,8 @@ def reconstruct(t_s: np.ndarray, camera_x_m: np.ndarray, camera_y_m: np.ndarray,
     azimuth limits, Eq. 13), a gap whose frames are not ``hidden`` (by the sheet) was the ball out of
     the view: when the arc through both ends' poses keeps it in view, the arc that starts within
     ``OUT_OF_VIEW_SEARCH_DEG`` of that one and leaves the fewest unseen frames in view is taken
-    (the nearest such start heading), so the path agrees with what the camera did not see.
+    (the nearest such start heading), driven at constant speed or with a stop (``_progress``: the
+    one nearest constant speed among equals), so the path agrees with what the camera did not see.
     """
     t_s = np.asarray(t_s, float)
     cam_x, cam_y, cam_yaw = (np.asarray(a, float) for a in (camera_x_m, camera_y_m, camera_yaw_deg))
