@@ -79,21 +79,26 @@ def test_frame_rates():
 
 
 def test_report_runs_the_five_fig5_tests(tmp_path):
-    from twin.report import FIG5_TESTS
+    from twin.report import REPORT_FIGURES
 
     out = tmp_path / "report"
     assert main(["report", "--out", str(out), "--quiet"]) == 0
     table = (out / "report.md").read_text()
-    assert table.count("\n| ") == 1 + len(FIG5_TESTS)          # header + one row per test
-    for test in FIG5_TESTS:
+    tests = [test for figure in REPORT_FIGURES for test in figure.tests]  # invented, then the 2019 runs'
+    assert len(REPORT_FIGURES) == 2 and len(tests) == 10
+    assert table.count("\n| ") == len(REPORT_FIGURES) + len(tests)  # a header per figure + one row per test
+    for test in tests:
         assert test.title in table
         frames, _ = read_video(out / test.name / "run.mp4")
         assert len(frames) == len(read_telemetry(out / test.name / "telemetry.csv")["t_s"])
         summary = json.loads((out / test.name / "summary.json").read_text())
-        assert summary["kalman"] is test.kalman
-    assert (out / "fig5.png").stat().st_size > 50_000
-    assert sorted(p.name for p in out.iterdir() if p.is_file()) == [".run.lock", "fig5.png", "report.md"]
-    assert all((out / test.name / "params.toml").is_file() for test in FIG5_TESTS)  # each test can be rerun
+        assert summary["kalman"] is test.kalman and summary["scenario"] == test.scenario
+    assert all((out / f.file).stat().st_size > 50_000 for f in REPORT_FIGURES)
+    assert sorted(p.name for p in out.iterdir() if p.is_file()) == [".run.lock", "fig5.png", "fig5_2019.png",
+                                                                      "report.md"]
+    assert all((out / test.name / "params.toml").is_file() for test in tests)  # each test can be rerun
     # Without the filter the left turn is lost for good (with it, see test_twin_run: seed-dependent).
     without = json.loads((out / "left-turn-no-kalman" / "summary.json").read_text())
     assert without["lost_at_end"]
+    without_2019 = json.loads((out / "left-turn-2019-no-kalman" / "summary.json").read_text())
+    assert without_2019["lost_at_end"]  # the same on the truck's recorded path (measured 2026-12-15)

@@ -83,10 +83,8 @@ def test_each_2019_scenario_runs(name):
     assert 0.4 < summary["mean_range_m"] < 1.1
 
 
-def test_the_report_and_the_claims_spec_run_the_2019_scenarios(tmp_path):
-    from controller.params import preset
-    from twin.camera import CameraConfig
-    from twin.report import FIG5_2019_TESTS, REPORT_FIGURES, ReportFigure, write_report
+def test_the_report_and_the_claims_spec_run_the_2019_scenarios():
+    from twin.report import REPORT_FIGURES  # the report's run: tests/test_twin_render.py
     from twin.sweep_spec import load_spec
 
     figures = {f.file: {t.scenario for t in f.tests} for f in REPORT_FIGURES}
@@ -94,10 +92,7 @@ def test_the_report_and_the_claims_spec_run_the_2019_scenarios(tmp_path):
     assert figures["fig5.png"] == {"circle", "left-turn", "sporadic-obscuration"}  # the invented ones stay
     spec = load_spec(REPO / "sweeps" / "fig5_claims_2019.toml")
     assert {c.axes["scenario"] for c in spec.cells} == figures["fig5_2019.png"] and len(spec.cells) == 100
-    one = ReportFigure("fig5_2019.png", "The 2019 runs", (FIG5_2019_TESTS[3],))  # sporadic obscuration, 7 s
-    report = write_report(tmp_path, preset("paper"), CameraConfig(), 0, figures=(one,)).read_text()
-    assert "## The 2019 runs" in report and "| 2019 sporadic obscuration, Kalman on |" in report
-    assert (tmp_path / "fig5_2019.png").is_file() and (tmp_path / FIG5_2019_TESTS[3].name / "run.mp4").is_file()
+    assert len(spec.claims["claim"]) == 4
 
 
 def test_make_scenario_writes_a_scenario_twin_run_reads(real_runs, tmp_path, capsys):
