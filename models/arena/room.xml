@@ -12,7 +12,7 @@
     <!-- No shadows, no multisampling: an 80x60 frame in about 1 ms instead of 32 ms. One quad per
          box face and coarse spheres: Mesa's software rasteriser draws the frame in 0.4 ms, not 0.7. -->
     <quality shadowsize="0" offsamples="0" numquads="1" numslices="12" numstacks="8"/>
-    <headlight ambient="0.45 0.45 0.45" diffuse="0.08 0.08 0.08" specular="0 0 0"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.25 0.25 0.25" specular="0 0 0"/>
     <map znear="0.01" zfar="20"/>
     <global offwidth="640" offheight="480"/>
   </visual>
@@ -31,12 +31,27 @@
   </default>
 
   <asset>
+    <!-- Textures are MuJoCo builtins (no files): the real room's frames show dark floorboards, pale
+         walls with white skirting, pictures, cushions and wooden furniture, and the odometry needs
+         their edges (a blank wall gives it nothing to lock onto). -->
     <texture name="laminate" type="2d" builtin="checker" width="64" height="512"
-             rgb1="0.40 0.30 0.22" rgb2="0.35 0.26 0.19" mark="random" random="0.02" markrgb="0.25 0.18 0.13"/>
-    <material name="laminate" texture="laminate" texrepeat="12 2" specular="0.25" shininess="0.6"/>
-    <material name="wall" rgba="0.78 0.76 0.72 1" specular="0"/>
-    <material name="fabric" rgba="0.62 0.62 0.64 1" specular="0"/>
-    <material name="wood" rgba="0.40 0.28 0.18 1" specular="0.1"/>
+             rgb1="0.30 0.21 0.15" rgb2="0.24 0.17 0.12" mark="random" random="0.03" markrgb="0.16 0.11 0.08"/>
+    <material name="laminate" texture="laminate" texrepeat="24 2" specular="0.3" shininess="0.7"/>
+    <texture name="plaster" type="2d" builtin="flat" width="64" height="64" rgb1="0.80 0.78 0.74"
+             mark="random" random="0.04" markrgb="0.70 0.68 0.64"/>
+    <material name="wall" texture="plaster" texrepeat="6 3" specular="0"/>
+    <texture name="fabric" type="2d" builtin="checker" width="32" height="32"
+             rgb1="0.66 0.66 0.68" rgb2="0.60 0.60 0.63" mark="random" random="0.05" markrgb="0.48 0.48 0.52"/>
+    <material name="fabric" texture="fabric" texrepeat="8 8" specular="0"/>
+    <texture name="wood" type="2d" builtin="checker" width="16" height="256"
+             rgb1="0.42 0.29 0.18" rgb2="0.34 0.23 0.14" mark="random" random="0.06" markrgb="0.22 0.14 0.08"/>
+    <material name="wood" texture="wood" texrepeat="4 1" specular="0.1"/>
+    <material name="skirting" rgba="0.90 0.89 0.86 1" specular="0"/>
+    <texture name="picture" type="2d" builtin="gradient" width="64" height="64" rgb1="0.75 0.62 0.45" rgb2="0.20 0.28 0.35"
+             mark="random" random="0.08" markrgb="0.95 0.92 0.85"/>
+    <material name="picture" texture="picture" specular="0.2"/>
+    <material name="frame" rgba="0.10 0.08 0.07 1" specular="0.2"/>
+    <material name="cushion" rgba="0.45 0.50 0.58 1" specular="0"/>
     <material name="sheet" rgba="0.03 0.03 0.03 1" specular="0"/>
     <!-- The window: emissive white, clipped to 255 by the camera whatever the exposure. -->
     <material name="window" rgba="1 1 1 1" emission="1" specular="0"/>
@@ -44,10 +59,13 @@
   </asset>
 
   <worldbody>
-    <light name="ceiling" pos="0 0 2.4" dir="0 0 -1" directional="false" castshadow="false"
-           diffuse="0.30 0.30 0.28" specular="0.1 0.1 0.1" attenuation="1 0 0"/>
-    <light name="daylight" pos="3 0 2" dir="-1 0 -0.4" directional="true" castshadow="false"
-           diffuse="0.30 0.30 0.32" specular="0.15 0.15 0.15"/>
+    <!-- The room's broad ceiling light: straight down, the same direction everywhere, so the ball is
+         shaded alike wherever the cars are. The window's daylight reaches the room through its sheer
+         curtains and off the walls, as fill light (ambient), not as a beam. Numbers: README.md. -->
+    <light name="ceiling" type="directional" pos="0 0 2.4" dir="0 0 -1" castshadow="false"
+           diffuse="0.30 0.30 0.28" specular="0.1 0.1 0.1"/>
+    <light name="daylight" type="directional" pos="3 0 2" dir="-1 0 -0.4" castshadow="false"
+           diffuse="0 0 0" ambient="0.10 0.10 0.11" specular="0 0 0"/>
 
     <geom name="floor" class="room" type="plane" size="3 2.5 0.5" material="laminate" contype="1" conaffinity="1"/>
     <geom name="wall_east" class="room" type="box" size="0.05 2.5 1.25" pos="3.05 0 1.25" material="wall"/>
@@ -67,6 +85,26 @@
       <geom name="table_leg3" size="0.02 0.02 0.36" pos="-2.65 1.9 0.36" material="wood"/>
       <geom name="table_leg4" size="0.02 0.02 0.36" pos="-1.75 1.9 0.36" material="wood"/>
       <geom name="shelf" size="0.18 0.6 0.9" pos="-2.8 -1.2 0.9" material="wood"/>
+      <geom name="side_table" size="0.2 0.2 0.3" pos="2.6 1.75 0.3" material="wood"/>
+    </body>
+
+    <!-- What the camera sees but nothing touches: skirting, pictures, cushions, a lamp, a door. -->
+    <body name="decor" childclass="decor">
+      <geom name="skirting_east" type="box" size="0.012 2.5 0.04" pos="2.988 0 0.04" material="skirting"/>
+      <geom name="skirting_west" type="box" size="0.012 2.5 0.04" pos="-2.988 0 0.04" material="skirting"/>
+      <geom name="skirting_north" type="box" size="3 0.012 0.04" pos="0 2.488 0.04" material="skirting"/>
+      <geom name="skirting_south" type="box" size="3 0.012 0.04" pos="0 -2.488 0.04" material="skirting"/>
+      <geom name="cushion_1" type="box" size="0.1 0.2 0.18" pos="2.66 0.0 0.58" euler="0 -15 0" material="cushion"/>
+      <geom name="cushion_2" type="box" size="0.1 0.2 0.18" pos="2.66 0.85 0.58" euler="0 -15 0" material="fabric"/>
+      <geom name="lamp_base" type="box" size="0.03 0.03 0.2" pos="2.6 1.75 0.8" material="frame"/>
+      <geom name="lamp_shade" type="box" size="0.14 0.14 0.12" pos="2.6 1.75 1.1" material="skirting"/>
+      <geom name="picture_north_frame" type="box" size="0.36 0.01 0.27" pos="-0.8 2.49 1.45" material="frame"/>
+      <geom name="picture_north" type="box" size="0.32 0.012 0.23" pos="-0.8 2.488 1.45" material="picture"/>
+      <geom name="picture_south_frame" type="box" size="0.5 0.01 0.32" pos="0.6 -2.49 1.4" material="frame"/>
+      <geom name="picture_south" type="box" size="0.46 0.012 0.28" pos="0.6 -2.488 1.4" material="picture"/>
+      <geom name="picture_west_frame" type="box" size="0.01 0.3 0.4" pos="-2.99 0.6 1.35" material="frame"/>
+      <geom name="picture_west" type="box" size="0.012 0.26 0.36" pos="-2.988 0.6 1.35" material="picture"/>
+      <geom name="door" type="box" size="0.45 0.012 1.0" pos="2.0 2.488 1.0" material="wood"/>
     </body>
 
     <!-- Optional confusers (twin.world removes them unless asked): yellowish, not the ball. -->
