@@ -37,11 +37,11 @@
     <texture name="laminate" type="2d" builtin="checker" width="64" height="512"
              rgb1="0.30 0.21 0.15" rgb2="0.24 0.17 0.12" mark="random" random="0.03" markrgb="0.16 0.11 0.08"/>
     <material name="laminate" texture="laminate" texrepeat="24 2" specular="0.3" shininess="0.7"/>
-    <texture name="plaster" type="2d" builtin="flat" width="64" height="64" rgb1="0.80 0.78 0.74"
-             mark="random" random="0.04" markrgb="0.70 0.68 0.64"/>
+    <texture name="plaster" type="2d" builtin="flat" width="64" height="64" rgb1="0.90 0.88 0.84"
+             mark="random" random="0.04" markrgb="0.80 0.78 0.74"/>
     <material name="wall" texture="plaster" texrepeat="6 3" specular="0"/>
     <texture name="fabric" type="2d" builtin="checker" width="32" height="32"
-             rgb1="0.66 0.66 0.68" rgb2="0.60 0.60 0.63" mark="random" random="0.05" markrgb="0.48 0.48 0.52"/>
+             rgb1="0.78 0.78 0.80" rgb2="0.72 0.72 0.75" mark="random" random="0.05" markrgb="0.58 0.58 0.62"/>
     <material name="fabric" texture="fabric" texrepeat="8 8" specular="0"/>
     <texture name="wood" type="2d" builtin="checker" width="16" height="256"
              rgb1="0.42 0.29 0.18" rgb2="0.34 0.23 0.14" mark="random" random="0.06" markrgb="0.22 0.14 0.08"/>

@@ -9,7 +9,7 @@
     <default class="truck">
       <geom contype="0" conaffinity="0" density="0" group="1"/>
       <default class="tyre">
-        <geom type="box" size="0.03 0.012 0.03" rgba="0.06 0.06 0.06 1"/>
+        <geom type="box" size="0.032 0.014 0.032" rgba="0.06 0.06 0.06 1"/>
       </default>
       <default class="body_shell">
         <geom type="box" rgba="0.55 0.04 0.05 1" material="truck_plastic"/>
@@ -38,16 +38,18 @@
   <worldbody>
     <body name="truck" childclass="truck">
       <inertial pos="0 0 0.06" mass="0.35" diaginertia="0.002 0.002 0.002"/>
-      <!-- About 11 cm wide and 13 cm tall from the onboard frames (12 px wide at 0.84 m). Boxes
-           render in a third of a cylinder's time and look the same at 80x60. -->
-      <geom name="chassis" class="body_shell" size="0.075 0.035 0.012" pos="0 0 0.045" rgba="0.08 0.08 0.08 1"/>
-      <geom name="shell" class="body_shell" size="0.06 0.038 0.022" pos="-0.005 0 0.079"/>
-      <geom name="cab" class="body_shell" size="0.025 0.032 0.012" pos="0.02 0 0.113"/>
-      <geom name="tyre_fl" class="tyre" pos="0.055 0.045 0.03"/>
-      <geom name="tyre_fr" class="tyre" pos="0.055 -0.045 0.03"/>
-      <geom name="tyre_rl" class="tyre" pos="-0.055 0.045 0.03"/>
-      <geom name="tyre_rr" class="tyre" pos="-0.055 -0.045 0.03"/>
-      <geom name="post" type="box" size="0.007 0.007 0.014" pos="-0.02 0 0.115" rgba="0.85 0.85 0.82 1"/>
+      <!-- A toy monster truck as the onboard frames show it from behind: big black tyres (6.4 cm)
+           either side of a black chassis, a red shell over them, a silver post carrying the ball.
+           About 12 cm wide and 13 cm to the ball's foot. Boxes render in a third of a cylinder's
+           time and look the same at 80x60. -->
+      <geom name="chassis" class="body_shell" size="0.07 0.03 0.012" pos="0 0 0.04" rgba="0.08 0.08 0.08 1"/>
+      <geom name="shell" class="body_shell" size="0.065 0.058 0.014" pos="-0.005 0 0.074"/>
+      <geom name="cab" class="body_shell" size="0.03 0.04 0.012" pos="0.01 0 0.1"/>
+      <geom name="tyre_fl" class="tyre" pos="0.05 0.045 0.032"/>
+      <geom name="tyre_fr" class="tyre" pos="0.05 -0.045 0.032"/>
+      <geom name="tyre_rl" class="tyre" pos="-0.05 0.045 0.032"/>
+      <geom name="tyre_rr" class="tyre" pos="-0.05 -0.045 0.032"/>
+      <geom name="post" type="box" size="0.005 0.005 0.0155" pos="-0.02 0 0.1175" rgba="0.72 0.73 0.76 1" material="truck_plastic"/>
       <site name="ball_center" pos="-0.02 0 0.165"/>
       <geom name="ball_yellow" type="sphere" size="0.035" pos="-0.02 0 0.165" material="ball_yellow"/>
       <geom name="ball_green" type="sphere" size="0.0315" pos="-0.02 0 0.1615" material="ball_green"/>
