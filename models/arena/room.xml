@@ -35,7 +35,7 @@
          walls with white skirting, pictures, cushions and wooden furniture, and the odometry needs
          their edges (a blank wall gives it nothing to lock onto). -->
     <texture name="laminate" type="2d" builtin="checker" width="64" height="512"
-             rgb1="0.30 0.21 0.15" rgb2="0.24 0.17 0.12" mark="random" random="0.03" markrgb="0.16 0.11 0.08"/>
+             rgb1="0.46 0.33 0.24" rgb2="0.38 0.27 0.19" mark="random" random="0.03" markrgb="0.26 0.18 0.13"/>
     <material name="laminate" texture="laminate" texrepeat="24 2" specular="0.3" shininess="0.7"/>
     <texture name="plaster" type="2d" builtin="flat" width="64" height="64" rgb1="0.90 0.88 0.84"
              mark="random" random="0.04" markrgb="0.80 0.78 0.74"/>
