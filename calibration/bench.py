@@ -3,6 +3,8 @@
     python -m calibration.bench
 
 The issue's goal is under 60 s of wall time for the default calibration on this machine.
+Then the domain gap: the twin's closed-loop frames against the recorded runs'
+(``calibration.domain_gap``).
 """
 from __future__ import annotations
 
@@ -12,6 +14,7 @@ from twin.gl import choose_backend
 
 choose_backend()  # a program: the OpenGL backend before MuJoCo loads
 from calibration.calibrate import MAX_EVALUATIONS, calibrate
+from calibration.domain_gap import domain_gap
 from calibration.measurements import load_measurements
 from controller.params import preset
 from twin.physics_params import FollowerPhysics, model_physics
@@ -46,6 +49,8 @@ def main() -> None:
         value = f"{result.wall_s:.1f} s, {result.fit.evaluations}/{MAX_EVALUATIONS}, {within}/{len(result.rows)}"
         lines.append(_row(label, value, f"< {GOAL_S:g} s"))
     print("\n".join(lines))
+    print("\nDomain gap: the recorded runs' frames against the twin's closed loop (seed 0, paper)\n")
+    print(domain_gap())
 
 
 if __name__ == "__main__":

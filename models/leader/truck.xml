@@ -20,7 +20,7 @@
   <asset>
     <material name="truck_plastic" specular="0.3" shininess="0.4"/>
     <!-- Tennis-ball-like dog toy: yellow-green felt, near-Lambertian (Section III). -->
-    <material name="ball_yellow" rgba="0.52 0.62 0.058 1" emission="0.18" specular="0" shininess="0"/>
+    <material name="ball_yellow" rgba="0.56 0.68 0.060 1" emission="0.18" specular="0" shininess="0"/>
     <material name="ball_green" rgba="0.06 0.85 0.06 1" emission="0.5" specular="0" shininess="0"/>
   </asset>
 

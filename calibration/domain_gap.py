@@ -1,0 +1,166 @@
+"""The domain gap: the twin's onboard frames against the recorded runs', statistic by statistic.
+
+    python -m calibration.domain_gap [RUN_DIR ...]
+
+For each recorded run (the shipped 2019 runs when none is named) and for the twin's closed
+loop in each scenario (seed 0, the ``paper`` preset), from the same frames:
+
+- the image mean (8-bit, median over frames) and the saturated share (pixels whose every
+  channel is >= 230, Section V's window);
+- the ball's median RGB inside the mask of Eq. 11 (frames with at least ``MIN_BALL_PX``);
+- the peak score p_p (Eq. 10) and the mask's area A_L (Eq. 12) by range: the twin's true
+  range, the recorded run's own Eq. 14 range (the 2019 car's agrees with the overhead video
+  within +1.2 cm on ``leftTurnKalman``);
+- the ``paper`` preset's Eq. 14 range over that reference range (the twin's raw range bias);
+- the odometry's confidence (``calibration.odometry``): the median NCC of consecutive frames
+  and the share of them at the solver's ``min_ncc`` or more.
+
+Every frame goes through the same detector (``DETECTOR``, the 2019 car's own settings, so
+the recorded mask and ours agree) and the same odometry.
+"""
+from __future__ import annotations
+
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+from calibration.odometry import OdometryConfig, estimate_yaw
+from controller.params import preset
+from controller.perception import detect
+from controller.runlog import load_run
+
+DETECTOR = preset("flown2019")
+"""The detector run on every frame, real or twin (the settings the 2019 car flew)."""
+AREA_DETECTOR = preset("paper")
+"""The mask whose area is tabled against range: the ``paper`` preset's, which the twin's range constant assumes."""
+SATURATED_LEVEL = 230
+MIN_BALL_PX = 5
+RANGE_BINS_M = (0.3, 0.55, 0.75, 1.0, 1.5)
+TWIN_SCENARIOS = ("circle", "left-turn", "sporadic-obscuration", "straight")
+SHIPPED_RUNS = Path(__file__).resolve().parents[1] / "data" / "real_runs"
+
+
+@dataclass(frozen=True)
+class FrameStats:
+    """The statistics of one set of frames (a run's)."""
+
+    name: str
+    frames: int
+    image_mean: float
+    saturated_pct: float
+    ball_rgb: tuple[float, float, float]
+    peak_by_range: tuple[float, ...]
+    """Median p_p per ``RANGE_BINS_M`` bin (NaN where the bin is empty)."""
+    area_px_by_range: tuple[float, ...]
+    """Median A_L of ``AREA_DETECTOR``'s mask per bin."""
+    paper_range_ratio: float
+    """Median of ``AREA_DETECTOR``'s Eq. 14 range over the reference range (the truth, or the car's own)."""
+    odometry_ncc: float
+    odometry_confident_pct: float
+
+
+def _median_by_bin(range_m: np.ndarray, values: np.ndarray) -> tuple[float, ...]:
+    out = []
+    for low, high in zip(RANGE_BINS_M[:-1], RANGE_BINS_M[1:]):
+        inside = (range_m >= low) & (range_m < high)
+        out.append(float(np.median(values[inside])) if inside.any() else float("nan"))
+    return tuple(out)
+
+
+def frame_stats(name: str, frames: np.ndarray, t_s: np.ndarray, range_m: np.ndarray) -> FrameStats:
+    """The statistics of (N, H, W, 3) uint8 ``frames`` at times ``t_s``; ``range_m`` per frame (NaN: unknown)."""
+    means = frames.mean(axis=(1, 2, 3))
+    saturated = (frames.min(axis=3) >= SATURATED_LEVEL).mean(axis=(1, 2))
+    balls, peaks, areas, ranges, ratios = [], [], [], [], []
+    for frame, r in zip(frames, range_m):
+        found = detect(frame, DETECTOR, with_mask=True)
+        if not found.visible or found.area_px < MIN_BALL_PX:
+            continue
+        balls.append(np.median(frame[found.mask], axis=0))
+        peaks.append(found.peak_score)
+        paper = detect(frame, AREA_DETECTOR)
+        areas.append(paper.area_px)
+        ranges.append(r)
+        if paper.visible and np.isfinite(r):
+            ratios.append(paper.range_m / r)
+    ranges_m = np.asarray(ranges, float)
+    track = estimate_yaw(frames, t_s)
+    ncc = track.pair_ncc[1:]
+    ncc = ncc[np.isfinite(ncc)]
+    ball = np.median(balls, axis=0) if balls else np.full(3, np.nan)
+    return FrameStats(
+        name, len(frames), float(np.median(means)), 100.0 * float(np.median(saturated)),
+        (float(ball[0]), float(ball[1]), float(ball[2])),
+        _median_by_bin(ranges_m, np.asarray(peaks)), _median_by_bin(ranges_m, np.asarray(areas, float)),
+        float(np.median(ratios)) if ratios else float("nan"),
+        float(np.median(ncc)) if ncc.size else float("nan"),
+        100.0 * float(np.mean(ncc >= OdometryConfig().min_ncc)) if ncc.size else float("nan"))
+
+
+def run_stats(run_dir: Path, range_column: str, name: Optional[str] = None) -> FrameStats:
+    """The statistics of a run folder's ``frames.npz``, binned by its telemetry's ``range_column``."""
+    run = load_run(run_dir)
+    if run.camera is None:
+        raise ValueError(f"{run_dir}: no frames.npz")
+    range_m = np.asarray(run.log[range_column], float)
+    range_m = np.where(np.isfinite(range_m) & (range_m > 0), range_m, np.nan)
+    return frame_stats(name or run_dir.name, np.asarray(run.camera), np.asarray(run.log["t_s"], float), range_m)
+
+
+def twin_stats(scenario: str, seed: int = 0) -> FrameStats:
+    """The twin's closed loop in ``scenario`` (``paper``, ``seed``), binned by the true range."""
+    from twin.run import RunConfig, run
+    from twin.scenarios import get_scenario
+
+    with tempfile.TemporaryDirectory() as out:
+        run(RunConfig(get_scenario(scenario), preset("paper"), seed=seed, save_frames=True), Path(out))
+        return run_stats(Path(out), "true_range_m", f"twin {scenario}")
+
+
+def _cell(value: float, digits: int = 1) -> str:
+    return "-" if not np.isfinite(value) else f"{value:.{digits}f}"
+
+
+def table(columns: Sequence[FrameStats]) -> str:
+    """A markdown table: one row per statistic, one column per set of frames."""
+    bins = [f"{low:g}-{high:g} m" for low, high in zip(RANGE_BINS_M[:-1], RANGE_BINS_M[1:])]
+    rows: list[tuple[str, Callable[[FrameStats], str]]] = [
+        ("frames", lambda s: str(s.frames)),
+        ("image mean (8-bit, median)", lambda s: _cell(s.image_mean)),
+        (f"saturated share (all >= {SATURATED_LEVEL}, %)", lambda s: _cell(s.saturated_pct, 2)),
+        ("ball median RGB (mask)", lambda s: " ".join(_cell(c, 0) for c in s.ball_rgb)),
+    ]
+    rows += [(f"peak score p_p, {b}", lambda s, i=i: _cell(s.peak_by_range[i], 2)) for i, b in enumerate(bins)]
+    rows += [(f"paper mask area A_L (px), {b}", lambda s, i=i: _cell(s.area_px_by_range[i], 0))
+             for i, b in enumerate(bins)]
+    rows += [("paper Eq. 14 range / reference range, median", lambda s: _cell(s.paper_range_ratio, 3)),
+             ("odometry: median NCC, consecutive frames", lambda s: _cell(s.odometry_ncc, 2)),
+             (f"odometry: pairs at NCC >= {OdometryConfig().min_ncc:g} (%)", lambda s: _cell(s.odometry_confident_pct, 0))]
+    header = "| statistic | " + " | ".join(s.name for s in columns) + " |"
+    lines = [header, "|" + "---|" * (len(columns) + 1)]
+    lines += ["| " + label + " | " + " | ".join(cell(s) for s in columns) + " |" for label, cell in rows]
+    return "\n".join(lines)
+
+
+def domain_gap(run_dirs: Sequence[Path] = (), scenarios: Sequence[str] = TWIN_SCENARIOS) -> str:
+    """The table for ``run_dirs`` (the shipped runs when empty) and the twin's ``scenarios``."""
+    dirs = list(run_dirs) or sorted(p.parent for p in SHIPPED_RUNS.glob("*/frames.npz"))
+    columns = [run_stats(d, "range_m", f"real {d.name}") for d in dirs]
+    columns += [twin_stats(s) for s in scenarios]
+    return table(columns)
+
+
+def main(argv: Sequence[str] = ()) -> None:
+    """Print the domain-gap table."""
+    print(domain_gap([Path(a) for a in argv]))
+
+
+if __name__ == "__main__":
+    from twin.gl import choose_backend
+
+    choose_backend()
+    main(sys.argv[1:])
