@@ -1,0 +1,120 @@
+"""models/arena, models/leader and the camera together: frames whose ball reads its true range and
+colour wherever the cars stand, in a textured room (the recorded frames' numbers: README)."""
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from calibration.domain_gap import frame_stats, table
+from controller.params import preset
+from controller.perception import detect
+from twin.camera import CameraConfig, OnboardCamera
+from twin.physics import Pose2D, TwinPhysics
+
+PAPER = preset("paper")
+POSES = [Pose2D(x, y, heading) for x, y in ((0.0, 0.0), (-1.5, 1.0), (1.0, 1.0)) for heading in (0, 90, 180, 270)]
+"""Twelve places and headings about the room: towards the window, away from it, across it."""
+RANGES_M = (0.5, 0.65, 0.9)
+
+
+@pytest.fixture(scope="module")
+def physics() -> TwinPhysics:
+    return TwinPhysics.from_world()
+
+
+@pytest.fixture(scope="module")
+def renders(physics):
+    """(pose index, true range m, frame) with the ball straight ahead at each range, seen from each pose."""
+    camera = OnboardCamera(physics.model.ptr, CameraConfig(), np.random.default_rng(0))
+    out = []
+    try:
+        for i, pose in enumerate(POSES):
+            for range_m in RANGES_M:
+                physics.reset()
+                physics.place_follower(pose)
+                physics.place_ball(range_m, 0.0)
+                camera.reset()  # the exposure settles on the scene, as on a car standing still
+                frame = camera.capture(physics.data.ptr, dt_s=0.1)
+                out.append((i, physics.true_range_angle()[0], frame))
+    finally:
+        camera.close()
+    return out
+
+
+def test_the_raw_range_reads_the_truth_wherever_the_cars_stand(renders):
+    """Eq. 14 with the report's 0.59 on the mask of Eq. 11 (0.8 x peak): the lit share of the ball
+    must not depend on where the cars are (with the old ceiling lamp and window beam: 0.77-1.44)."""
+    ratios = np.full((len(POSES), len(RANGES_M)), np.nan)
+    for k, (i, true_range_m, frame) in enumerate(renders):
+        found = detect(frame, PAPER)
+        assert found.visible
+        ratios[i, k % len(RANGES_M)] = found.range_m / true_range_m
+    per_pose = np.median(ratios, axis=1)
+    assert np.all((per_pose >= 0.9) & (per_pose <= 1.15)), per_pose.round(2)
+    assert 0.95 <= np.median(ratios) <= 1.07
+
+
+def test_the_ball_has_the_recorded_colour(renders):
+    """The real ball's mask: median RGB (120-150, 145-175, 11-16)."""
+    rgb = np.median([np.median(f[detect(f, PAPER, with_mask=True).mask], axis=0) for _, _, f in renders], axis=0)
+    assert 120 <= rgb[0] <= 150 and 145 <= rgb[1] <= 175 and 11 <= rgb[2] <= 16, rgb
+
+
+def test_the_room_lights_that_shade_point_straight_down(physics):
+    """Only light from straight down (and fill) shades a ball alike from every side."""
+    model = physics.model.ptr
+    for light in range(model.nlight):
+        if model.light_bodyid[light] == 0 and model.light_diffuse[light].max() > 0:  # the room's, not the penlight
+            assert model.light_type[light] == mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, model.light(light).name
+            assert model.light_dir[light] == pytest.approx([0, 0, -1]), model.light(light).name
+
+
+@pytest.mark.parametrize("geom", ["floor", "wall_east", "wall_north", "sofa_seat", "armchair", "table", "shelf",
+                                  "picture_north", "door"])
+def test_the_room_is_textured(physics, geom):
+    model = physics.model.ptr
+    material = model.geom_matid[model.geom(geom).id]
+    assert material >= 0 and model.mat_texid[material, mujoco.mjtTextureRole.mjTEXROLE_RGB] >= 0
+
+
+def test_the_textured_room_gives_the_odometry_edges(physics):
+    """36 views about the room without the truck: the median RMS of the horizontal gradient above the
+    horizon is about 15 levels (the untextured room: 6.3; a blank wall with the sensor's noise: 3.3)."""
+    camera = OnboardCamera(physics.model.ptr, CameraConfig(), np.random.default_rng(0))
+    rms = []
+    try:
+        for x, y in ((0.0, 0.0), (-1.5, 1.0), (1.0, 1.0)):
+            for heading in range(0, 360, 30):
+                physics.reset()
+                physics.place_follower(Pose2D(x, y, heading))
+                physics.place_leader(Pose2D(5.0, 5.0, 0.0))  # out of the room
+                physics.sync_kinematics()
+                camera.reset()
+                gray = camera.capture(physics.data.ptr, dt_s=0.1).astype(float).mean(axis=2)
+                rms.append(np.sqrt(np.mean(np.diff(gray[:40], axis=1) ** 2)))
+    finally:
+        camera.close()
+    assert np.median(rms) > 10.0
+
+
+def test_domain_gap_statistics_of_frames_worked_by_hand():
+    """Six identical frames: grey texture, a 10x10 white block, a 4x4 yellow ball 0.7 m away."""
+    rng = np.random.default_rng(3)
+    grey = rng.integers(60, 140, size=(60, 80), dtype=np.uint8)
+    frame = np.repeat(grey[:, :, None], 3, axis=2)  # r = g = b: yellow score 0
+    frame[0:10, 0:10] = 255
+    frame[28:32, 38:42] = (255, 255, 0)  # yellow score 1 (Eq. 9)
+    frames = np.stack([frame] * 6)
+    stats = frame_stats("hand", frames, np.arange(6) * 0.1, np.full(6, 0.7))
+    assert stats.frames == 6
+    assert stats.image_mean == pytest.approx(frame.sum() / frame.size)
+    assert stats.saturated_pct == pytest.approx(100 * 100 / 4800)
+    assert stats.ball_rgb == (255.0, 255.0, 0.0)
+    bin_07 = 1  # 0.55-0.75 m
+    assert stats.peak_by_range[bin_07] == pytest.approx(1.0)
+    assert stats.area_px_by_range[bin_07] == 16 and math.isnan(stats.area_px_by_range[0])
+    assert stats.paper_range_ratio == pytest.approx(0.59 / math.sqrt(100 * 16 / 4800) / 0.7)
+    assert stats.odometry_ncc == pytest.approx(1.0) and stats.odometry_confident_pct == 100.0
+    text = table([stats])
+    assert "| ball median RGB (mask) | 255 255 0 |" in text and "| peak score p_p, 0.3-0.55 m | - |" in text
