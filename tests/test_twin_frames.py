@@ -70,8 +70,8 @@ def test_the_room_lights_that_shade_point_straight_down(physics):
             assert model.light_dir[light] == pytest.approx([0, 0, -1]), model.light(light).name
 
 
-@pytest.mark.parametrize("geom", ["floor", "wall_east", "wall_north", "sofa_seat", "armchair", "table", "shelf",
-                                  "picture_north", "door"])
+@pytest.mark.parametrize("geom", ["floor", "sofa_seat", "armchair", "table", "shelf", "picture_north",
+                                  "picture_south", "door"])
 def test_the_room_is_textured(physics, geom):
     model = physics.model.ptr
     material = model.geom_matid[model.geom(geom).id]
