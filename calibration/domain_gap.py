@@ -9,7 +9,7 @@ loop in each scenario (seed 0, the ``paper`` preset), from the same frames:
   channel is >= 230, Section V's window);
 - the ball's median RGB inside the mask of Eq. 11 (frames with at least ``MIN_BALL_PX``);
 - the peak score p_p (Eq. 10) and the mask's area A_L (Eq. 12) by range: the twin's true
-  range, the recorded run's own Eq. 14 range (the 2019 car's agrees with the overhead video
+  range (``true_range_m``), a car's run's own Eq. 14 range (``range_m``) (the 2019 car's agrees with the overhead video
   within +1.2 cm on ``leftTurnKalman``);
 - the ``paper`` preset's Eq. 14 range over that reference range (the twin's raw range bias);
 - the odometry's confidence (``calibration.odometry``): the median NCC of consecutive frames
@@ -101,11 +101,15 @@ def frame_stats(name: str, frames: np.ndarray, t_s: np.ndarray, range_m: np.ndar
         100.0 * float(np.mean(ncc >= OdometryConfig().min_ncc)) if ncc.size else float("nan"))
 
 
-def run_stats(run_dir: Path, range_column: str, name: Optional[str] = None) -> FrameStats:
-    """The statistics of a run folder's ``frames.npz``, binned by its telemetry's ``range_column``."""
+def run_stats(run_dir: Path, name: Optional[str] = None) -> FrameStats:
+    """The statistics of a run folder's ``frames.npz``, binned by its telemetry's true range (a twin's
+    run) or else its own Eq. 14 range (a car's)."""
     run = load_run(run_dir)
     if run.camera is None:
         raise ValueError(f"{run_dir}: no frames.npz")
+    range_column = next((c for c in ("true_range_m", "range_m") if c in run.log), None)
+    if range_column is None:
+        raise ValueError(f"{run_dir}: its telemetry has no range_m column")
     range_m = np.asarray(run.log[range_column], float)
     range_m = np.where(np.isfinite(range_m) & (range_m > 0), range_m, np.nan)
     return frame_stats(name or run_dir.name, np.asarray(run.camera), np.asarray(run.log["t_s"], float), range_m)
@@ -118,7 +122,7 @@ def twin_stats(scenario: str, seed: int = 0) -> FrameStats:
 
     with tempfile.TemporaryDirectory() as out:
         run(RunConfig(get_scenario(scenario), preset("paper"), seed=seed, save_frames=True), Path(out))
-        return run_stats(Path(out), "true_range_m", f"twin {scenario}")
+        return run_stats(Path(out), f"twin {scenario}")
 
 
 def _cell(value: float, digits: int = 1) -> str:
@@ -149,18 +153,23 @@ def table(columns: Sequence[FrameStats]) -> str:
 def domain_gap(run_dirs: Sequence[Path] = (), scenarios: Sequence[str] = TWIN_SCENARIOS) -> str:
     """The table for ``run_dirs`` (the shipped runs when empty) and the twin's ``scenarios``."""
     dirs = list(run_dirs) or sorted(p.parent for p in SHIPPED_RUNS.glob("*/frames.npz"))
-    columns = [run_stats(d, "range_m", f"real {d.name}") for d in dirs]
+    columns = [run_stats(d, f"real {d.name}") for d in dirs]
     columns += [twin_stats(s) for s in scenarios]
     return table(columns)
 
 
-def main(argv: Sequence[str] = ()) -> None:
-    """Print the domain-gap table."""
-    print(domain_gap([Path(a) for a in argv]))
+def main(argv: Sequence[str] = ()) -> int:
+    """Print the domain-gap table; a bad run folder is one line on stderr and exit code 2."""
+    try:
+        print(domain_gap([Path(a) for a in argv]))
+    except ValueError as err:
+        print(f"domain_gap: {err}", file=sys.stderr)
+        return 2
+    return 0
 
 
 if __name__ == "__main__":
     from twin.gl import choose_backend
 
     choose_backend()
-    main(sys.argv[1:])
+    sys.exit(main(sys.argv[1:]))

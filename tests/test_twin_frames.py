@@ -118,3 +118,26 @@ def test_domain_gap_statistics_of_frames_worked_by_hand():
     assert stats.odometry_ncc == pytest.approx(1.0) and stats.odometry_confident_pct == 100.0
     text = table([stats])
     assert "| ball median RGB (mask) | 255 255 0 |" in text and "| peak score p_p, 0.3-0.55 m | - |" in text
+
+
+def test_domain_gap_refuses_a_bad_run_folder_in_one_line(tmp_path, capsys):
+    from calibration.domain_gap import main
+
+    (tmp_path / "run").mkdir()
+    assert main([str(tmp_path / "nowhere")]) == 2
+    assert main([str(tmp_path / "run")]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert lines == [f"domain_gap: {tmp_path / 'nowhere'}: no such run folder",
+                     f"domain_gap: {tmp_path / 'run'}: no telemetry.csv (a run folder holds frames.npz and telemetry.csv)"]
+
+
+def test_domain_gap_of_a_recorded_run_is_the_cars_ball(real_runs):
+    """leftTurnKalman: the issue's real ranges (ball 120-150, 145-175, 11-16; image mean 88-118), and the
+    report's `paper` mask reading 15-20 % long on the real ball (the car's own mask reads its range)."""
+    from calibration.domain_gap import run_stats
+
+    stats = run_stats(real_runs / "leftTurnKalman")
+    r, g, b = stats.ball_rgb
+    assert 120 <= r <= 150 and 145 <= g <= 175 and 11 <= b <= 16
+    assert 88 <= stats.image_mean <= 118
+    assert 1.15 <= stats.paper_range_ratio <= 1.20
