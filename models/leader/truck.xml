@@ -39,12 +39,12 @@
     <body name="truck" childclass="truck">
       <inertial pos="0 0 0.06" mass="0.35" diaginertia="0.002 0.002 0.002"/>
       <!-- A toy monster truck as the onboard frames show it from behind: big black tyres (6.4 cm)
-           either side of a black chassis, a red shell over them, a silver post carrying the ball.
+           either side of a black chassis, a red shell over them, a dark roll cage, a silver post carrying the ball.
            About 12 cm wide and 13 cm to the ball's foot. Boxes render in a third of a cylinder's
            time and look the same at 80x60. -->
       <geom name="chassis" class="body_shell" size="0.07 0.03 0.012" pos="0 0 0.04" rgba="0.08 0.08 0.08 1"/>
       <geom name="shell" class="body_shell" size="0.065 0.058 0.014" pos="-0.005 0 0.074"/>
-      <geom name="cab" class="body_shell" size="0.03 0.04 0.012" pos="0.01 0 0.1"/>
+      <geom name="cab" class="body_shell" size="0.03 0.04 0.012" pos="0.01 0 0.1" rgba="0.22 0.22 0.24 1"/>
       <geom name="tyre_fl" class="tyre" pos="0.05 0.045 0.032"/>
       <geom name="tyre_fr" class="tyre" pos="0.05 -0.045 0.032"/>
       <geom name="tyre_rl" class="tyre" pos="-0.05 0.045 0.032"/>
