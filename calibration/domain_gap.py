@@ -9,8 +9,8 @@ loop in each scenario (seed 0, the ``paper`` preset), from the same frames:
   channel is >= 230, Section V's window);
 - the ball's median RGB inside the mask of Eq. 11 (frames with at least ``MIN_BALL_PX``);
 - the peak score p_p (Eq. 10) and the mask's area A_L (Eq. 12) by range: the twin's true
-  range (``true_range_m``), a car's run's own Eq. 14 range (``range_m``) (the 2019 car's agrees with the overhead video
-  within +1.2 cm on ``leftTurnKalman``);
+  range (``true_range_m``), else the run's own Eq. 14 range (``range_m``; the 2019 car's agrees
+  with the overhead video within +1.2 cm on ``leftTurnKalman``);
 - the ``paper`` preset's Eq. 14 range over that reference range (the twin's raw range bias);
 - the odometry's confidence (``calibration.odometry``): the median NCC of consecutive frames
   and the share of them at the solver's ``min_ncc`` or more.
@@ -38,7 +38,9 @@ DETECTOR = preset("flown2019")
 AREA_DETECTOR = preset("paper")
 """The mask whose area is tabled against range: the ``paper`` preset's, which the twin's range constant assumes."""
 SATURATED_LEVEL = 230
+"""8-bit level that every channel of a saturated pixel reaches (the window's, Section V)."""
 MIN_BALL_PX = 5
+"""The 2019 car's smallest target (0.1 % of 80x60)."""
 RANGE_BINS_M = (0.3, 0.55, 0.75, 1.0, 1.5)
 TWIN_SCENARIOS = ("circle", "left-turn", "sporadic-obscuration", "straight")
 SHIPPED_RUNS = Path(__file__).resolve().parents[1] / "data" / "real_runs"
