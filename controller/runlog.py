@@ -33,7 +33,8 @@ from typing import Iterator, Optional
 
 import numpy as np
 
-from controller.runfolder import check_complete
+from controller.frame_size import FRAME_SHAPE
+from controller.runfolder import check_complete, part_path
 from controller.telemetry import read_telemetry
 
 LOG2019_COLUMNS = {
@@ -53,9 +54,8 @@ LOG2019_COLUMNS = {
 """The 2019 car's column -> this project's column."""
 
 CSV_NAME, NPZ_NAME, PARAMS_NAME = "telemetry.csv", "frames.npz", "params.toml"
-DEFAULT_FRAME_SHAPE = (60, 80)
 MAX_FRAME_SIDE_PX = 4096
-"""Largest frame height or width a run folder may hold (the car's camera gives 80x60)."""
+"""Largest frame height or width a run folder may hold (the car's camera gives ``controller.frame_size``'s 80x60)."""
 DEFLATE_MAX_RATIO = 1032
 """zlib's largest possible compression ratio: a member claiming more is forged."""
 _LOCAL_HEADER = struct.Struct("<4s22xHH")
@@ -222,14 +222,14 @@ def open_frames(npz_path: str | Path, n_rows: int) -> Frames:
 
 def write_frames(npz_path: str | Path, camera: np.ndarray, frame: np.ndarray,
                  mask: Optional[np.ndarray] = None, *, compressed: bool = False) -> None:
-    """Write ``frames.npz`` (stored, or deflate-compressed) through ``NAME.part`` and a rename.
+    """Write ``frames.npz`` (stored, or deflate-compressed) through its temporary name and a rename.
 
-    ``camera`` may be a memory map: it is written in chunks. The ``.part`` file is
-    created new (``O_EXCL | O_NOFOLLOW``), so a link planted under that name is refused,
-    never followed.
+    ``camera`` may be a memory map: it is written in chunks. The temporary file
+    (``controller.runfolder.part_path``: ``frames.part.npz``) is created new
+    (``O_EXCL | O_NOFOLLOW``), so a link planted under that name is refused, never followed.
     """
     npz_path = Path(npz_path)
-    part = npz_path.with_name(npz_path.name + ".part")
+    part = part_path(npz_path)
     if os.path.lexists(part):
         if not part.is_symlink() and part.is_file():
             part.unlink()  # our own leftover of an interrupted write
@@ -261,8 +261,8 @@ class RecordedRun:
 
     @property
     def frame_shape(self) -> tuple[int, int]:
-        """(H, W) of the camera frames."""
-        return DEFAULT_FRAME_SHAPE if self.camera is None else self.camera.shape[1:3]
+        """(H, W) of the camera frames (``FRAME_SHAPE`` when the folder has none)."""
+        return FRAME_SHAPE if self.camera is None else self.camera.shape[1:3]
 
     @property
     def kalman_on(self) -> Optional[bool]:

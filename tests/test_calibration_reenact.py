@@ -1,5 +1,6 @@
 """calibration/reenact.py and `twin reenact`: a run re-enacted in closed loop, against its own log."""
 import contextlib
+import dataclasses
 import json
 
 import numpy as np
@@ -22,6 +23,29 @@ def test_only_a_ball_lost_inside_the_image_was_hidden():
     assert obscured_spans(t, visible, angle, perception) == ((0.2, pytest.approx(0.4)), (0.9, pytest.approx(0.9)))
 
 
+def test_a_params_file_is_read_once_on_top_of_its_preset_line_else_of_the_runs_default(real_runs, tmp_path,
+                                                                                     monkeypatch):
+    import controller.tomlfile
+    from calibration.reenact import RUNS2019_PHYSICS, _settings
+    from controller.runlog import load_run
+    from twin.physics_params import load_physics
+
+    read, reads = controller.tomlfile.read_text_file, []
+    monkeypatch.setattr(controller.tomlfile, "read_text_file", lambda path, *a: reads.append(path) or read(path, *a))
+    run = load_run(real_runs / "sporadicObscurationNoKalman")
+    given = tmp_path / "mine.toml"
+    given.write_text("[steering]\ndesired_range_m = 0.35\n[twin]\ntyre_friction = 0.8\n")
+    params, source, physics = _settings(run, str(given), None)
+    assert reads == [given] and physics.tyre_friction == 0.8
+    flown = preset("flown2019")  # a file without a preset line is on top of the 2019 car's preset
+    assert params == dataclasses.replace(flown, steering=dataclasses.replace(flown.steering, desired_range_m=0.35)
+                                         ).with_kalman(False)  # the log says the filter was off
+    assert source == f"{given} (--params) on preset flown2019 (the default)"
+    given.write_text('preset = "paper"\n')  # no [twin] table: the physics fitted to the 2019 runs
+    params, source, physics = _settings(run, str(given), "flown2019")
+    assert params == preset("paper").with_kalman(False) and physics == load_physics(RUNS2019_PHYSICS)
+
+
 def test_a_twin_run_re_enacted_is_itself_byte_for_byte(tmp_path):
     config = RunConfig(get_scenario("sporadic-obscuration"), seed=3, duration_s=5.0, preset_name="paper")
     run_and_write(config, tmp_path / "run", plot=False)
@@ -41,9 +65,10 @@ def test_the_2019_left_turn_re_enacted_from_its_log(real_runs, tmp_path, capsys)
     summary = json.loads((out / "reenact.json").read_text())
     assert summary["leader_path"] == "log" and summary["sheet_raised_s"] == []  # the truck left the view: no sheet
     assert summary["frames"] == 91 and summary["real_blind_spans"][0][0] == 4.33
-    # measured 2026-12-14: 90.1 % agreement; the twin goes blind 0.9 s late, for 1.35 s (see README)
-    assert summary["visibility_agreement"] >= 0.85
-    assert len(summary["twin_blind_spans"]) == 1 and summary["twin_blind_spans"][0][1] >= 1.0  # and finds it again
+    # measured 2026-12-15: 97.8 % agreement; the twin goes blind at 4.58 s for 2.13 s (real 4.33 s for 2.38 s)
+    assert summary["visibility_agreement"] >= 0.95
+    assert len(summary["twin_blind_spans"]) == 1  # and finds it again
+    assert abs(summary["first_blind_start_difference_s"]) <= 0.5 and abs(summary["first_blind_length_difference_s"]) <= 0.5
     assert summary["rms_duty_left"] <= 0.15 and summary["rms_duty_right"] <= 0.15
     assert abs(summary["twin_final_range_m"] - summary["real_final_range_m"]) < 0.1
     path = (out / "leader_path.csv").read_text().splitlines()

@@ -22,9 +22,10 @@ import cv2
 import mujoco
 import numpy as np
 
+from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
 from twin.gl import NoGLBackend, require_rendering
+from twin.physics import CAMERA, is_shared_model
 
-CAMERA = "follower/onboard"
 FOLLOWER_GROUP = 2
 """Geom group of the follower's own visuals: not drawn by the onboard camera."""
 _GAMMA = 2.2
@@ -55,8 +56,8 @@ class CameraConfig:
     """Standard deviation of the frame interval (the recorded runs: 0.020 and 0.021 s)."""
     latency_s: float = 0.1
     """Capture-to-command latency: the duties of a frame reach the motors this much later."""
-    width_px: int = 80
-    height_px: int = 60
+    width_px: int = FRAME_WIDTH_PX
+    height_px: int = FRAME_HEIGHT_PX
     supersample: int = 1
     """Render this many times larger and average blocks, as the sensor bins its pixels (2 costs
     about 0.3 ms more per frame; the frame statistics barely change)."""
@@ -185,8 +186,16 @@ def take_renderer(model: mujoco.MjModel, height_px: int, width_px: int) -> mujoc
 
 
 def give_back_renderer(model: mujoco.MjModel, renderer: mujoco.Renderer) -> None:
-    """Keep ``renderer`` for the next camera on ``model`` (``TwinPhysics.from_world`` shares a world's
-    model between runs); the longest idle one is closed beyond ``RENDERER_POOL_SIZE``."""
+    """Keep ``renderer`` for the next camera on ``model`` when later runs share that model (a cached
+    world's, ``twin.physics.is_shared_model``), else close it: a look's own model dies with its run.
+    Idle renderers of worlds dropped from the cache are closed too, and the longest idle one beyond
+    ``RENDERER_POOL_SIZE``."""
+    for entry in [entry for entry in _idle_renderers if not is_shared_model(entry[0])]:
+        _idle_renderers.remove(entry)
+        entry[3].close()
+    if not is_shared_model(model):
+        renderer.close()
+        return
     _idle_renderers.append((model, renderer.height, renderer.width, renderer))
     while len(_idle_renderers) > RENDERER_POOL_SIZE:
         _idle_renderers.pop(0)[3].close()
@@ -254,5 +263,5 @@ class OnboardCamera:
         self._settled = False
 
     def close(self) -> None:
-        """Hand the renderer back for the next camera on the same model."""
+        """Hand the renderer back for the next camera on the same model (``give_back_renderer``)."""
         give_back_renderer(self._model, self._renderer)
