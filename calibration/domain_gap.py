@@ -3,7 +3,7 @@
     python -m calibration.domain_gap [RUN_DIR ...]
 
 For each recorded run (the shipped 2019 runs when none is named) and for the twin's closed
-loop in each scenario (seed 0, the ``paper`` preset), from the same frames:
+loop in each scenario of ``twin list`` (seed 0, the ``paper`` preset), from the same frames:
 
 - the image mean (8-bit, median over frames) and the saturated share (pixels whose every
   channel is >= 230, Section V's window);
@@ -42,7 +42,6 @@ SATURATED_LEVEL = 230
 MIN_BALL_PX = 5
 """The 2019 car's smallest target (0.1 % of 80x60)."""
 RANGE_BINS_M = (0.3, 0.55, 0.75, 1.0, 1.5)
-TWIN_SCENARIOS = ("circle", "left-turn", "sporadic-obscuration", "straight")
 SHIPPED_RUNS = Path(__file__).resolve().parents[1] / "data" / "real_runs"
 
 
@@ -152,11 +151,14 @@ def table(columns: Sequence[FrameStats]) -> str:
     return "\n".join(lines)
 
 
-def domain_gap(run_dirs: Sequence[Path] = (), scenarios: Sequence[str] = TWIN_SCENARIOS) -> str:
-    """The table for ``run_dirs`` (the shipped runs when empty) and the twin's ``scenarios``."""
+def domain_gap(run_dirs: Sequence[Path] = (), scenarios: Optional[Sequence[str]] = None) -> str:
+    """The table for ``run_dirs`` (the shipped runs when empty) and the twin's ``scenarios`` (all of
+    ``twin list`` when None: the invented ones and the 2019 runs' re-enactments)."""
+    from twin.scenarios import SCENARIOS
+
     dirs = list(run_dirs) or sorted(p.parent for p in SHIPPED_RUNS.glob("*/frames.npz"))
     columns = [run_stats(d, f"real {d.name}") for d in dirs]
-    columns += [twin_stats(s) for s in scenarios]
+    columns += [twin_stats(s) for s in (SCENARIOS if scenarios is None else scenarios)]
     return table(columns)
 
 
