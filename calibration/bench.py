@@ -9,6 +9,8 @@ target against the default fit: in every duty bin with at least 10 real frame pa
 within 15 % of the real car's. The open-loop rows measure each straight run and spin of the measurements
 file with the supply solved every ``SUPPLY_BLOCK_STEPS`` and, as before blocks, every step: the two must
 agree within 0.5 %.
+Then the domain gap: the twin's closed-loop frames against the recorded runs'
+(``calibration.domain_gap``).
 """
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ from twin.gl import choose_backend
 
 choose_backend()  # a program: the OpenGL backend before MuJoCo loads
 from calibration.calibrate import MAX_EVALUATIONS, Calibration, calibrate  # noqa: E402
+from calibration.domain_gap import domain_gap  # noqa: E402
 from calibration.measurements import Measurements, load_measurements  # noqa: E402
 from calibration.replay_duties import TOLERANCE_FRAC, bins_verdict  # noqa: E402
 from controller.params import preset  # noqa: E402
@@ -96,6 +99,8 @@ def main() -> None:
         change = f"{100 * (new - old) / abs(old):+.3f} %" if abs(old) > 1e-6 else f"{new - old:+.4f}"
         lines.append(table_row(f"  {label}", f"{new:.4f}", f"{old:.4f} ({change})", measured))
     print("\n".join(lines))
+    print("\nDomain gap: the recorded runs' frames against the twin's closed loop (seed 0, paper)\n")
+    print(domain_gap())
 
 
 if __name__ == "__main__":
