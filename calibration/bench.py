@@ -28,15 +28,15 @@ from controller.params import preset  # noqa: E402
 from twin.bench_table import table_head, table_row  # noqa: E402
 from twin.open_loop import measure_motion  # noqa: E402
 from twin.physics import SUPPLY_BLOCK_STEPS, TwinPhysics  # noqa: E402
-from twin.physics_params import FollowerPhysics, load_physics, model_physics  # noqa: E402
+from twin.chassis_params import ChassisParams, load_chassis, model_chassis  # noqa: E402
 
 GOAL_S = 60.0
 SECTION3 = Path(__file__).with_name("twin_section3.toml")
 
 
-def starts() -> list[tuple[str, FollowerPhysics]]:
+def starts() -> list[tuple[str, ChassisParams]]:
     """The model's defaults, and a start as far off as a user's car may be (motors 15 % weak, twice the friction, no toe)."""
-    defaults = model_physics()
+    defaults = model_chassis()
     far = dataclasses.replace(
         defaults,
         motor_constant_left_v_s_per_rad=1.15 * defaults.motor_constant_left_v_s_per_rad,
@@ -84,7 +84,7 @@ def main() -> None:
     lines = table_head("twin calibrate (Section III and the runs)", "evaluations, rows within")
     cases = [(label, measurements, start) for label, start in starts()]
     cases.append(("--no-runs, from twin_section3.toml", dataclasses.replace(measurements, run=()),
-                  load_physics(SECTION3)))
+                  load_chassis(SECTION3)))
     results = []
     for label, measured, start in cases:
         result = calibrate(measured, preset("paper"), start)

@@ -8,7 +8,7 @@
 3. The camera constants (``twin_camera``): Eq. 13-14 fitted to renders of the ball.
 
 The result is one params file (the controller's tables with the fitted constants, and the
-twin's ``[twin]`` table; ``controller.params.load_params`` and ``twin.physics_params.load_physics``
+twin's ``[twin]`` table; ``controller.params.load_params`` and ``twin.chassis_params.load_chassis``
 each read their part) and the table of every measurement against the fitted twin.
 """
 from __future__ import annotations
@@ -28,7 +28,7 @@ from calibration.run_fit import load_series, series_bins
 from calibration.table import Row, finite_or_none, table_rows
 from calibration.twin_camera import TwinCamera, measure_twin_camera
 from controller.params import Params, params_to_dict
-from twin.physics_params import FollowerPhysics, params_text
+from twin.chassis_params import ChassisParams, params_text
 
 MAX_EVALUATIONS = 100
 """Twin evaluations the physical fit may spend (each about ten open-loop runs, 0.3 s)."""
@@ -36,7 +36,7 @@ MAX_EVALUATIONS = 100
 
 @dataclass(frozen=True)
 class Calibration:
-    physics: FollowerPhysics
+    physics: ChassisParams
     """The fitted twin: the ``[twin]`` table."""
     params: Params
     """The controller with the motion, camera and theta_0 constants measured on the fitted twin."""
@@ -67,7 +67,7 @@ class Calibration:
         }
 
 
-def calibrate(measurements: Measurements, base: Params, start: FollowerPhysics, *,
+def calibrate(measurements: Measurements, base: Params, start: ChassisParams, *,
               progress: bool = False, seed: int = 0) -> Calibration:
     """Fit the twin to ``measurements`` (and its recorded runs) from ``start``, then measure the controller's
     constants on it."""
@@ -94,8 +94,8 @@ def calibrate(measurements: Measurements, base: Params, start: FollowerPhysics, 
     return Calibration(fit.physics, params, fit, motion, camera, rows, time.perf_counter() - began, run_bins)
 
 
-def write_params_file(path: str | Path, params: Params, physics: FollowerPhysics, header: Optional[str] = None) -> Path:
-    """Write ``twin.physics_params.params_text`` to ``path``."""
+def write_params_file(path: str | Path, params: Params, physics: ChassisParams, header: Optional[str] = None) -> Path:
+    """Write ``twin.chassis_params.params_text`` to ``path``."""
     path = Path(path)
     path.write_text(params_text(params, physics, header), encoding="utf-8")
     return path

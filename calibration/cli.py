@@ -22,10 +22,10 @@ def _base(args: argparse.Namespace):
     """The controller's params (``--params`` on top of its preset line, else of ``--preset``) and the twin's
     (``--params``' ``[twin]``, else the model's)."""
     from twin.command_params import command_params
-    from twin.physics_params import model_physics
+    from twin.chassis_params import model_chassis
 
     choice, physics = command_params(args.params, args.preset)
-    return choice.params, physics or model_physics()
+    return choice.params, physics or model_chassis()
 
 
 def _add_base_options(parser: argparse.ArgumentParser, params_help: str) -> None:

@@ -16,7 +16,7 @@ from scipy.optimize import least_squares
 from controller.motion import rates
 from controller.params import SteeringParams
 from controller.steering import steer
-from twin.physics_params import FollowerPhysics
+from twin.chassis_params import ChassisParams
 from twin.open_loop import SETTLE_S, STILL_MPS, Motion, measure_motion
 from twin.physics import TwinPhysics
 from twin.world import WorldOptions
@@ -32,9 +32,9 @@ DECAY_INNER_DUTIES = (0.9, 0.8, 0.7, 0.6)
 class TwinFloor:
     """The twin with given physical parameters, ready for open-loop runs."""
 
-    def __init__(self, physics: FollowerPhysics, *, settle_s: float = SETTLE_S, measure_s: float = MEASURE_S) -> None:
+    def __init__(self, physics: ChassisParams, *, settle_s: float = SETTLE_S, measure_s: float = MEASURE_S) -> None:
         self.physics = physics
-        self.twin = TwinPhysics.from_world(WorldOptions(physics=physics))
+        self.twin = TwinPhysics.from_world(WorldOptions(chassis=physics))
         self.settle_s, self.measure_s = settle_s, measure_s
 
     def drive(self, duty_left: float, duty_right: float) -> Motion:

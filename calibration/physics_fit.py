@@ -52,7 +52,7 @@ from calibration.open_loop import TwinFloor, crossing_deg
 from calibration.run_fit import RunSeries, series_residuals, twin_rates
 from controller.params import SteeringParams
 from twin.supply import DriveState, terminal_volts
-from twin.physics_params import FollowerPhysics
+from twin.chassis_params import ChassisParams
 from twin.open_loop import Motion
 
 FITTED = ("motor_constant_left_v_s_per_rad", "motor_constant_right_v_s_per_rad", "gear_coulomb_friction_nm",
@@ -81,7 +81,7 @@ def start_duty_of(measurements: Measurements) -> Optional[float]:
     return 0.5 * (edge + min(moving)) if moving else edge + START_MARGIN
 
 
-def static_friction_nm(physics: FollowerPhysics, start_duty: float) -> float:
+def static_friction_nm(physics: ChassisParams, start_duty: float) -> float:
     """The gearbox static friction that a mean motor just overcomes from rest at ``start_duty`` (all four stalled).
 
     The gearboxes are one part, the motors differ: the stronger side starts a little below
@@ -92,7 +92,7 @@ def static_friction_nm(physics: FollowerPhysics, start_duty: float) -> float:
     return mean_k * volts[0] / physics.motor_resistance_ohm
 
 
-def with_dead_band(physics: FollowerPhysics, start_duty: Optional[float]) -> FollowerPhysics:
+def with_dead_band(physics: ChassisParams, start_duty: Optional[float]) -> ChassisParams:
     """``physics`` with the static friction of ``start_duty`` (unchanged without one)."""
     if start_duty is None:
         return physics
@@ -104,7 +104,7 @@ def with_dead_band(physics: FollowerPhysics, start_duty: Optional[float]) -> Fol
 class Observation:
     """The twin's side of every measurement, for one set of parameters."""
 
-    physics: FollowerPhysics
+    physics: ChassisParams
     straight: tuple[Motion, ...]
     spin: tuple[Motion, ...]
     theta0_deg: float
@@ -113,7 +113,7 @@ class Observation:
     """The twin's yaw rate per frame of each recorded run (``run_fit.twin_rates``), in the runs' order."""
 
 
-def observe(physics: FollowerPhysics, measurements: Measurements, steering: SteeringParams,
+def observe(physics: ChassisParams, measurements: Measurements, steering: SteeringParams,
             series: Sequence[RunSeries] = ()) -> Observation:
     """Run every measurement's experiment on the twin, and drive it through each run's duties."""
     floor = TwinFloor(physics)
@@ -143,7 +143,7 @@ def residuals(observation: Observation, measurements: Measurements) -> np.ndarra
 
 @dataclass(frozen=True)
 class PhysicsFit:
-    physics: FollowerPhysics
+    physics: ChassisParams
     observation: Observation
     """The twin at the fitted parameters."""
     sigma: dict[str, float]
@@ -167,7 +167,7 @@ class PhysicsFit:
         return [name for name, r in zip(residual_names(measurements), self.residuals) if abs(r) > UNEXPLAINED_SIGMA]
 
 
-def fit_physics(measurements: Measurements, start: FollowerPhysics, steering: SteeringParams, *,
+def fit_physics(measurements: Measurements, start: ChassisParams, steering: SteeringParams, *,
                 fitted: Optional[Sequence[str]] = None, series: Sequence[RunSeries] = (),
                 max_evaluations: int = 100, on_evaluation: Callable[[], None] = lambda: None) -> PhysicsFit:
     """Least-squares physical parameters; ``on_evaluation`` is called after each twin evaluation (progress).
@@ -190,7 +190,7 @@ def fit_physics(measurements: Measurements, start: FollowerPhysics, steering: St
                                       for name, x, lo, hi in zip(fitted, x0, lower, upper)})
     seen: dict[bytes, Observation] = {}
 
-    def physics_at(x: np.ndarray) -> FollowerPhysics:
+    def physics_at(x: np.ndarray) -> ChassisParams:
         trial = dataclasses.replace(start, **{name: float(v) for name, v in zip(fitted, x * scale)})
         return with_dead_band(trial, start_duty)
 

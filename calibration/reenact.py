@@ -33,7 +33,7 @@ from twin.camera import CameraConfig
 from twin.command_params import command_params
 from twin.leader_path import LeaderPath, read_leader_path
 from twin.physics import Pose2D, TwinPhysics
-from twin.physics_params import FollowerPhysics
+from twin.chassis_params import ChassisParams
 from twin.run import RunConfig, RunResult, json_ready, run, run_and_write
 from twin.scenarios import Scenario, get_scenario
 from twin.summary import blind_spans
@@ -50,7 +50,7 @@ class Reenactment:
     scenario: Scenario
     params: Params
     params_source: str
-    physics: Optional[FollowerPhysics]
+    physics: Optional[ChassisParams]
     camera: CameraConfig
     seed: int
     path_source: str
@@ -73,7 +73,7 @@ def _twin_summary(run: RecordedRun) -> Optional[dict]:
 
 
 def _settings(run: RecordedRun, params_file: Optional[str], preset_name: Optional[str]
-              ) -> tuple[Params, str, Optional[FollowerPhysics]]:
+              ) -> tuple[Params, str, Optional[ChassisParams]]:
     """The controller params (the run's own unless given: ``command_params``), their source, and the
     follower's physics: the params file's ``[twin]`` table, else None (the model's)."""
     choice, physics = command_params(params_file, preset_name, DEFAULT_PRESET, recorded=run.path / PARAMS_NAME)
@@ -93,9 +93,9 @@ def _camera(summary: Optional[dict]) -> CameraConfig:
     return replace(camera, **changes)
 
 
-def ball_ahead_m(physics: Optional[FollowerPhysics]) -> float:
+def ball_ahead_m(physics: Optional[ChassisParams]) -> float:
     """How far the ball's centre sits ahead of the truck's origin along its heading (the model's offset)."""
-    twin = TwinPhysics.from_world(WorldOptions(physics=physics) if physics else WorldOptions())
+    twin = TwinPhysics.from_world(WorldOptions(chassis=physics) if physics else WorldOptions())
     twin.place_leader(Pose2D(0.0, 0.0, 0.0))
     twin.sync_kinematics()
     return float(twin.ball_position()[0])
@@ -207,7 +207,7 @@ TWIN_DIR = "twin"
 def run_config(reenactment: Reenactment, *, save_frames: bool) -> RunConfig:
     """The closed-loop run of a re-enactment: its scenario, captured at the logged times."""
     return RunConfig(reenactment.scenario, reenactment.params, reenactment.camera, reenactment.seed,
-                     save_frames=save_frames, physics=reenactment.physics,
+                     save_frames=save_frames, chassis=reenactment.physics,
                      frame_times_s=reenactment.frame_times_s)
 
 
@@ -329,7 +329,7 @@ def seed_runs(reenactment: Reenactment, seeds: int) -> list[dict]:
     for kalman in (True, False):
         params = reenactment.params.with_kalman(kalman)
         for seed in range(seeds):
-            result = run(RunConfig(reenactment.scenario, params, camera, seed, physics=reenactment.physics))
+            result = run(RunConfig(reenactment.scenario, params, camera, seed, chassis=reenactment.physics))
             happened = outcomes(result.columns)
             rows.append({"kalman": kalman, "seed": seed, **{k: happened[k] for k in ("found_again", "lost_once",
                                                                                       "blind_s")},

@@ -29,10 +29,10 @@ def _replay_duties(args: argparse.Namespace) -> int:
                                            format_bins, replay_run, write_replay)
     from twin.camera import CameraConfig
     from twin.command_params import command_params
-    from twin.physics_params import model_physics
+    from twin.chassis_params import model_chassis
 
     choice, physics = command_params(args.params, args.preset)
-    params, physics = choice.params, physics or model_physics()
+    params, physics = choice.params, physics or model_chassis()
     camera = CameraConfig(latency_s=args.latency)
     start = START if args.start is None else args.start
     replay = replay_run(args.run_dir, physics=physics, perception=params.perception, camera=camera,

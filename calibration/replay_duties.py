@@ -26,7 +26,7 @@ from controller.params import PerceptionParams
 from controller.runlog import RecordedRun, load_run
 from controller.telemetry import format_value
 from twin.camera import CameraConfig, OnboardCamera
-from twin.physics_params import FollowerPhysics, model_physics
+from twin.chassis_params import ChassisParams, model_chassis
 from twin.physics import Pose2D, TwinPhysics
 from twin.world import WorldOptions
 
@@ -63,7 +63,7 @@ class TwinDrive:
 
 
 def drive_logged_duties(t_s: np.ndarray, duty_left: np.ndarray, duty_right: np.ndarray, *,
-                        physics: Optional[FollowerPhysics] = None, camera: CameraConfig = CameraConfig(),
+                        physics: Optional[ChassisParams] = None, camera: CameraConfig = CameraConfig(),
                         start: Pose2D = START, seed: int = 0, render: bool = True) -> TwinDrive:
     """Drive the twin from rest at t = 0 with each frame's duties from its time plus ``camera.latency_s``.
 
@@ -78,7 +78,7 @@ def drive_logged_duties(t_s: np.ndarray, duty_left: np.ndarray, duty_right: np.n
     duties = np.column_stack([duty_left, duty_right]).astype(float)
     if not np.all(np.isfinite(duties)) or duties.min() < 0.0 or duties.max() > 1.0:
         raise ValueError("duty_left/duty_right: every logged duty must be a number in [0, 1]")
-    twin = TwinPhysics.from_world(WorldOptions(physics=physics or model_physics()))
+    twin = TwinPhysics.from_world(WorldOptions(chassis=physics or model_chassis()))
     twin.reset()
     twin.place_leader(PARKED_TRUCK)
     twin.place_follower(start)
@@ -152,7 +152,7 @@ def logged_inputs(run: RecordedRun) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return tuple(values)
 
 
-def replay_run(run_dir: str | Path, *, physics: Optional[FollowerPhysics] = None,
+def replay_run(run_dir: str | Path, *, physics: Optional[ChassisParams] = None,
                perception: Optional[PerceptionParams] = None, camera: CameraConfig = CameraConfig(),
                start: Pose2D = START, seed: int = 0, odometry: OdometryConfig = OdometryConfig()) -> Replay:
     """Replay a run folder's duties on the twin; the odometry of both cameras, frame by frame and by duty pair."""

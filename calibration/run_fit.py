@@ -26,7 +26,7 @@ from calibration.replay_duties import drive_logged_duties, duty_bins, logged_inp
 from controller.params import PerceptionParams
 from controller.runlog import load_run
 from twin.camera import CameraConfig
-from twin.physics_params import FollowerPhysics
+from twin.chassis_params import ChassisParams
 
 
 @dataclass(frozen=True)
@@ -78,7 +78,7 @@ def load_series(run: Run, perception: Optional[PerceptionParams] = None) -> RunS
     return series
 
 
-def twin_rates(series: RunSeries, physics: FollowerPhysics, latency_s: float = CameraConfig().latency_s) -> np.ndarray:
+def twin_rates(series: RunSeries, physics: ChassisParams, latency_s: float = CameraConfig().latency_s) -> np.ndarray:
     """The twin's true yaw rate over each frame's window under the run's logged duties (NaN where the run has none)."""
     drive = drive_logged_duties(series.t_s, series.duty_left, series.duty_right, physics=physics,
                                 camera=CameraConfig(latency_s=latency_s), render=False)

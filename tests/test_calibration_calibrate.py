@@ -12,7 +12,7 @@ from calibration.calibrate import MAX_EVALUATIONS, calibrate, write_params_file,
 from calibration.measurements import load_measurements
 from calibration.table import Row, format_table
 from controller.params import load_params, preset
-from twin.physics_params import load_physics, model_physics
+from twin.chassis_params import load_chassis, model_chassis
 
 RULED_OUT = {
     "s_d, Eq. 5 (fitted to the twin's unequal-duty runs)": "cap s_d at 0.735",
@@ -27,20 +27,20 @@ SECTION3 = Path(calibration_package.__file__).with_name("twin_section3.toml")
 @pytest.fixture(scope="module")
 def calibration():
     """Section III alone (`twin calibrate --no-runs`) from its own fit, calibration/twin_section3.toml."""
-    return calibrate(dataclasses.replace(load_measurements(), run=()), preset("paper"), load_physics(SECTION3))
+    return calibrate(dataclasses.replace(load_measurements(), run=()), preset("paper"), load_chassis(SECTION3))
 
 
 @pytest.fixture(scope="module")
 def with_runs():
     """The default measurements (Section III and the two 2019 runs) from the model, which is their fit."""
-    return calibrate(load_measurements(), preset("paper"), model_physics())
+    return calibrate(load_measurements(), preset("paper"), model_chassis())
 
 
 def test_with_the_runs_the_fit_meets_them_and_the_spins_from_rest_are_the_measured_conflict(with_runs):
     """The runs' judged duty bins (the pivot at 0.26 / 1.0, standing still, straight) within 15 %; the spins from
     rest 8-12 % slow (115.6 / -124.2 deg/s against 130 / -134 on 2026-12-15), the fit's grip near the model's."""
     assert with_runs.fit.evaluations <= MAX_EVALUATIONS // 2
-    assert with_runs.physics.tyre_friction == pytest.approx(model_physics().tyre_friction, rel=0.05)
+    assert with_runs.physics.tyre_friction == pytest.approx(model_chassis().tyre_friction, rel=0.05)
     assert set(with_runs.fit.sigma) == set(with_runs.fit.interval_95) and "tyre_friction" in with_runs.fit.sigma
     judged = {name: [b for b in bins if b["judged"]] for name, bins in with_runs.run_bins.items()}
     assert {name: len(bins) for name, bins in judged.items()} == {"leftTurnKalman": 1, "sporadicObscurationNoKalman": 2}
@@ -84,7 +84,7 @@ def test_the_params_file_loads_unchanged_for_the_controller_and_the_twin(calibra
     path = write_params_file(tmp_path / "params.toml", calibration.params, calibration.physics, "a test")
     assert path.read_text().startswith("# a test\n")
     assert load_params(path) == calibration.params
-    assert load_physics(path) == calibration.physics
+    assert load_chassis(path) == calibration.physics
     report = json.loads(write_report(tmp_path / "calib.json", calibration).read_text())
     assert [r["measurement"] for r in report["table"]] == [r.measurement for r in calibration.rows]
     assert report["twin"]["motor_constant_left_v_s_per_rad"] == calibration.physics.motor_constant_left_v_s_per_rad

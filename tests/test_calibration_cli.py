@@ -9,7 +9,7 @@ from calibration.cli import add_commands
 from calibration.measurements import DEFAULT_MEASUREMENTS
 from calibration.twin_camera import BallRenders
 from controller.params import load_params, preset
-from twin.physics_params import load_physics, model_physics
+from twin.chassis_params import load_chassis, model_chassis
 from tests.cli_support import printed_value, run_command
 
 
@@ -44,9 +44,9 @@ def test_calibrate_a_users_slower_car(tmp_path, capsys):
     for name in ("speed at duty 1", "speed at duty 0.6", "spin, left 0 / right 1 (CCW +)", "spin, left 1 / right 0 (CCW +)"):
         assert table[name]["within"], name
     assert abs(table["theta_0 that drives straight, Eq. 21"]["twin"] - 5.0) < 5.0
-    params, physics = load_params(out), load_physics(out)
+    params, physics = load_params(out), load_chassis(out)
     assert params.motion.speed_full_mps == pytest.approx(0.47, rel=0.02)
-    default = load_physics(SECTION3)
+    default = load_chassis(SECTION3)
     assert physics.motor_constant_left_v_s_per_rad > default.motor_constant_left_v_s_per_rad  # slower: more back-EMF
     assert params.steering.desired_range_m == preset("paper").steering.desired_range_m
 
@@ -90,7 +90,7 @@ def test_a_run_entry_whose_folder_is_missing_is_one_error_naming_it_and_no_runs_
     printed = capsys.readouterr().out
     assert "run leftTurnKalman" not in printed and "target:" not in printed
     assert out.read_text().startswith(f"# Written by `twin calibrate` from {moved} without its runs.")
-    assert load_physics(out).tyre_friction == 0.34  # Section III does not fit the grip
+    assert load_chassis(out).tyre_friction == 0.34  # Section III does not fit the grip
 
 
 @pytest.mark.parametrize("command", [["calibrate", "--quiet"], ["camera-fit", "photos"], ["motion-fit", "run.csv"]])
@@ -110,7 +110,7 @@ def test_camera_fit_from_a_folder_writes_the_constants(tmp_path, capsys):
     assert printed_value(printed, "alpha_x_deg_per_pct =") == pytest.approx(params.perception.alpha_x_deg_per_pct, abs=1e-5)
     assert params.perception.alpha_x_deg_per_pct == pytest.approx(0.495, abs=0.015)
     assert params.perception.beta0_deg == pytest.approx(-29.2, abs=0.75)
-    assert load_physics(out) == model_physics()
+    assert load_chassis(out) == model_chassis()
 
 
 def test_motion_fit_from_logged_runs(tmp_path, capsys):

@@ -8,7 +8,7 @@ from calibration.consistency import (speed_decay_ceiling, speed_decay_conflict, 
                                      yellow_area_conflict)
 from calibration.measurements import Straight, load_measurements
 from calibration.open_loop import TwinFloor
-from twin.physics_params import model_physics
+from twin.chassis_params import model_chassis
 
 REPORT = load_measurements()
 
@@ -45,7 +45,7 @@ def test_the_yellow_ball_at_1m_contradicts_the_range_constant():
 @pytest.mark.parametrize("inner_duty", [0.6, 0.8])
 def test_the_twin_turns_no_slower_than_its_inner_side_drives(inner_duty):
     """The physical fact behind the ceiling, on the twin: v(1, d) >= v(d, d), both ways round."""
-    floor = TwinFloor(model_physics())
+    floor = TwinFloor(model_chassis())
     alone = floor.drive(inner_duty, inner_duty).speed_mps
     assert alone > 0.25
     for left, right in ((inner_duty, 1.0), (1.0, inner_duty)):

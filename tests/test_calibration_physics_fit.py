@@ -11,17 +11,17 @@ from calibration.open_loop import TwinFloor, straight_theta0_deg
 from calibration.physics_fit import FITTED, fit_physics, observe, start_duty_of, with_dead_band
 from calibration.run_fit import load_series, series_bins, window_confidence
 from controller.params import preset
-from twin.physics_params import load_physics, model_physics
+from twin.chassis_params import load_chassis, model_chassis
 
 STEERING = preset("paper").steering
 REPORT = dataclasses.replace(load_measurements(), run=())  # Section III alone
-SECTION3 = load_physics(Path(calibration.__file__).with_name("twin_section3.toml"))
+SECTION3 = load_chassis(Path(calibration.__file__).with_name("twin_section3.toml"))
 """The Section-III-only fit, the model these tests of the Section III fit were worked out on."""
 
 
 def test_the_dead_band_sits_between_the_still_and_the_moving_runs():
     assert start_duty_of(REPORT) == pytest.approx(0.575)
-    floor = TwinFloor(with_dead_band(model_physics(), start_duty_of(REPORT)))
+    floor = TwinFloor(with_dead_band(model_chassis(), start_duty_of(REPORT)))
     assert floor.drive(0.55, 0.55).speed_mps < 0.002
     assert floor.drive(0.6, 0.6).speed_mps > 0.25
 
@@ -33,7 +33,7 @@ def test_the_dead_band_without_a_moving_run_above_it():
     assert start_duty_of(still_on_top) == pytest.approx(0.525)
     moving_only = dataclasses.replace(REPORT, straight=(Straight(1.0, 0.5, 0.01),))
     assert start_duty_of(moving_only) is None
-    assert with_dead_band(model_physics(), None) == model_physics()
+    assert with_dead_band(model_chassis(), None) == model_chassis()
 
 
 @pytest.fixture(scope="module")
@@ -96,7 +96,7 @@ def test_window_confidence_is_the_mean_ncc_of_the_windows_pairs():
 def synthetic_grip(real_runs):
     """A car with grip 0.6 'recorded' on the twin: leftTurnKalman's duties and frame windows, its yaw rates the
     twin's own, and Section III measured on it; the fit of the grip alone starts from the model's 0.84."""
-    truth = dataclasses.replace(model_physics(), tyre_friction=0.6)
+    truth = dataclasses.replace(model_chassis(), tyre_friction=0.6)
     run = load_series(Run(real_runs / "leftTurnKalman", 20.0))
     seen = observe(truth, REPORT, STEERING, [run])
     recorded = dataclasses.replace(run, real_rate_dps=np.where(run.used, seen.runs[0], np.nan))
@@ -104,7 +104,7 @@ def synthetic_grip(real_runs):
         REPORT, straight=tuple(dataclasses.replace(s, speed_mps=o.speed_mps if s.speed_mps > 0 else 0.0)
                                for s, o in zip(REPORT.straight, seen.straight)),
         spin=tuple(dataclasses.replace(s, yaw_rate_dps=o.yaw_rate_dps) for s, o in zip(REPORT.spin, seen.spin)))
-    fit = fit_physics(measured, model_physics(), STEERING, fitted=("tyre_friction",), series=[recorded],
+    fit = fit_physics(measured, model_chassis(), STEERING, fitted=("tyre_friction",), series=[recorded],
                       max_evaluations=30)
     return truth, recorded, fit
 

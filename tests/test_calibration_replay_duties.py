@@ -11,7 +11,7 @@ from calibration.replay_duties import BIN_COLUMNS, FRAME_COLUMNS, START, drive_l
 from controller.telemetry import read_telemetry
 from twin.camera import CameraConfig
 from cli import main
-from twin.physics_params import load_physics
+from twin.chassis_params import load_chassis
 
 SECTION3 = Path(calibration.__file__).parent / "twin_section3.toml"
 
@@ -105,7 +105,7 @@ def test_the_model_meets_the_pivot_the_section3_fit_misses(real_runs, tmp_path):
     (calibration/twin_section3.toml, grip 0.34) pivots at more than twice the real rate; the model (fitted
     to the runs too, grip 0.84) keeps the rolling inner side rolling and meets the run within 15 %."""
     run = _cut_2019_run(real_runs, tmp_path, 30, 60)
-    section3 = replay_run(run, physics=load_physics(SECTION3)).bins
+    section3 = replay_run(run, physics=load_chassis(SECTION3)).bins
     model = replay_run(run).bins
     for bins in (model, section3):
         assert [round(b["duty_left_median"], 2) for b in bins] == [0.26] and bins[0]["judged"]

@@ -9,7 +9,7 @@ from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
 from models import MODELS_DIR
 from twin.camera import CameraConfig
 from twin.scenarios import START_RANGE_M, SCENARIOS, get_scenario
-from twin.physics_params import model_physics
+from twin.chassis_params import model_chassis
 from twin.world import WorldOptions, build_world
 from twin.physics import TwinPhysics
 
@@ -47,7 +47,7 @@ def test_follower_is_600_g_on_four_65_mm_wheels(follower):
     wheels = [follower.geom(f"wheel_{w}") for w in ("fl", "fr", "rl", "rr")]
     for wheel in wheels:  # the wheel class reached them (childclass): not MuJoCo's defaults
         assert wheel.size[0] == pytest.approx(0.0325)
-        assert wheel.friction[0] == pytest.approx(model_physics().tyre_friction)
+        assert wheel.friction[0] == pytest.approx(model_chassis().tyre_friction)
         assert follower.body_mass[wheel.bodyid[0]] == pytest.approx(0.025)
         assert follower.geom_contype[wheel.id] == 1 and follower.geom_conaffinity[wheel.id] == 1
 

@@ -5,7 +5,7 @@ import pytest
 
 from twin.axes import parse_setting, run_config
 from cli import main
-from twin.physics_params import model_physics
+from twin.chassis_params import model_chassis
 from twin.sweep_spec import build_spec
 
 TEST = [{"name": "a", "scenario": "straight"}]
@@ -30,10 +30,10 @@ def test_randomisation_is_drawn_per_seed_the_same_for_every_test():
                                      "twin": {"tyre_friction": {"scale": [0.9, 1.1]}}}})
     by_test = {t: [c.axes for c in spec.cells if c.test == t] for t in ("a", "b")}
     assert [x["scene.light_level"] for x in by_test["a"]] == [x["scene.light_level"] for x in by_test["b"]]
-    base = model_physics().tyre_friction
+    base = model_chassis().tyre_friction
     grips = [x["twin.tyre_friction"] for x in by_test["a"]]
     assert len(set(grips)) == 4 and all(0.9 * base <= g <= 1.1 * base for g in grips)
-    assert run_config(by_test["a"][0]).physics.tyre_friction == grips[0]
+    assert run_config(by_test["a"][0]).chassis.tyre_friction == grips[0]
 
 
 @pytest.mark.parametrize("data, phrase", [

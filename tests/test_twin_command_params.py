@@ -7,7 +7,7 @@ import pytest
 import controller.tomlfile
 from cli import main
 from twin.command_params import command_params
-from twin.physics_params import model_physics
+from twin.chassis_params import model_chassis
 
 
 @pytest.fixture
@@ -30,7 +30,7 @@ def test_one_reading_gives_each_owner_its_table(tmp_path, reads):
     choice, physics = command_params(path, "flown2019")
     assert reads == [path]
     assert choice.params.steering.desired_range_m == 0.4 and choice.params.steering.steer_gain == 7.0  # flown2019's
-    assert physics == dataclasses.replace(model_physics(), tyre_friction=0.8)
+    assert physics == dataclasses.replace(model_chassis(), tyre_friction=0.8)
     assert (choice.preset_name, choice.source) == ("flown2019", f"{path} (--params) on preset flown2019 (--preset)")
 
 

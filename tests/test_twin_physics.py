@@ -7,7 +7,7 @@ import pytest
 
 from controller.params import preset
 from controller.steering import steer
-from twin.physics_params import model_physics
+from twin.chassis_params import model_chassis
 from twin.open_loop import measure_motion
 from twin.physics import SUPPLY_BLOCK_STEPS, Pose2D, TwinPhysics
 from twin.world import WorldOptions
@@ -114,7 +114,7 @@ def test_duties_map_to_volts_of_the_l293d(physics):
 
 
 def test_a_side_at_duty_0_and_a_stiff_battery():
-    stiff = TwinPhysics.from_world(WorldOptions(physics=dataclasses.replace(model_physics(), battery_resistance_ohm=0.0)))
+    stiff = TwinPhysics.from_world(WorldOptions(chassis=dataclasses.replace(model_chassis(), battery_resistance_ohm=0.0)))
     stiff.reset()
     stiff.set_duties(0.0, 0.8)
     stiff.advance(1)

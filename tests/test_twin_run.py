@@ -185,7 +185,7 @@ def test_a_rerun_leaves_no_stale_output_and_keeps_the_users_files(tmp_path):
 def test_summary_and_params_toml_say_how_to_run_it_again(tmp_path):
     from controller.params import load_params
     from twin.camera import CameraConfig
-    from twin.physics_params import load_physics, model_physics
+    from twin.chassis_params import load_chassis, model_chassis
 
     given = tmp_path / "mine.toml"
     given.write_text("[steering]\ndesired_range_m = 0.5\n[twin]\nbattery_emf_v = 8.5\n")
@@ -199,10 +199,10 @@ def test_summary_and_params_toml_say_how_to_run_it_again(tmp_path):
     params = load_params(out / "params.toml")  # every field, whatever the base
     expected = load_params(given, base=preset("flown2019"))
     assert params == expected.with_kalman(False)
-    assert load_physics(out / "params.toml") == dataclasses.replace(model_physics(), battery_emf_v=8.5)
+    assert load_chassis(out / "params.toml") == dataclasses.replace(model_chassis(), battery_emf_v=8.5)
     # the recorded params and camera give the same telemetry bytes again
     again = RunConfig(get_scenario("straight"), params, CameraConfig(rate_hz=12.0, jitter_s=0.01, latency_s=0.05),
-                      duration_s=1.5, physics=load_physics(out / "params.toml"))
+                      duration_s=1.5, chassis=load_chassis(out / "params.toml"))
     run(again, tmp_path / "again")
     assert (tmp_path / "again" / "telemetry.csv").read_bytes() == (out / "telemetry.csv").read_bytes()
 

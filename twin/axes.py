@@ -12,7 +12,7 @@ choices, so a cell's run is the run of ``twin run SCENARIO --preset P [--no-kalm
 - ``scenario``, ``preset``, ``kalman``, ``seed``, ``duration_s``;
 - ``params.SECTION.FIELD``: the controller's params (``controller.params``);
 - ``camera.FIELD``, ``exposure.FIELD``: the camera (``twin.camera``);
-- ``twin.FIELD``: the follower's physics, a params file's ``[twin]`` table (``twin.physics_params``);
+- ``twin.FIELD``: the follower's physics, a params file's ``[twin]`` table (``twin.chassis_params``);
 - ``scene.FIELD``: the room's look (``twin.look``); ``fault.FIELD``: faults (``twin.faults``).
 """
 from __future__ import annotations
@@ -26,7 +26,7 @@ from controller.params import Params, params_from_dict, preset
 from twin.camera import CameraConfig, ExposureConfig
 from twin.faults import FaultConfig
 from twin.look import LookConfig
-from twin.physics_params import FollowerPhysics, model_physics
+from twin.chassis_params import ChassisParams, model_chassis
 from twin.run import RunConfig
 from twin.scenarios import get_scenario
 
@@ -36,7 +36,7 @@ AXIS_DEFAULTS = {"preset": "paper", "kalman": True}
 """What a cell runs unless it says otherwise (``twin run``'s defaults)."""
 _DEFAULTS = {**AXIS_DEFAULTS, "seed": 0, "duration_s": None}
 _GROUPS = {  # prefix -> the dataclass whose fields it names
-    "camera": CameraConfig, "exposure": ExposureConfig, "twin": FollowerPhysics,
+    "camera": CameraConfig, "exposure": ExposureConfig, "twin": ChassisParams,
     "scene": LookConfig, "fault": FaultConfig,
 }
 
@@ -88,12 +88,12 @@ def apply_axes(config: RunConfig, axes: Mapping[str, Any]) -> RunConfig:
     params = params_from_dict(groups["params"], base=config.params) if "params" in groups else config.params
     exposure = replace_from_table(config.camera.exposure, "exposure", groups.get("exposure", {}))
     camera = replace_from_table(config.camera, "camera", {**groups.get("camera", {}), "exposure": exposure})
-    physics = config.physics
+    chassis = config.chassis
     if "twin" in groups:
-        physics = replace_from_table(physics or model_physics(), "twin", groups["twin"])
+        chassis = replace_from_table(chassis or model_chassis(), "twin", groups["twin"])
     look = replace_from_table(config.look, "scene", groups.get("scene", {}))
     faults = replace_from_table(config.faults, "fault", groups.get("fault", {}))
-    return dataclasses.replace(config, params=params, camera=camera, physics=physics, look=look, faults=faults)
+    return dataclasses.replace(config, params=params, camera=camera, chassis=chassis, look=look, faults=faults)
 
 
 def run_config(cell: Mapping[str, Any]) -> RunConfig:
@@ -122,7 +122,7 @@ def axis_value(config: RunConfig, name: str) -> Any:
     if prefix == "params":
         section, _, field = rest.partition(".")
         return getattr(getattr(config.params, section), field)
-    owner = {"camera": config.camera, "exposure": config.camera.exposure, "twin": config.physics or model_physics(),
+    owner = {"camera": config.camera, "exposure": config.camera.exposure, "twin": config.chassis or model_chassis(),
              "scene": config.look, "fault": config.faults}[prefix]
     return getattr(owner, rest)
 

@@ -108,7 +108,7 @@ def _run(args: argparse.Namespace) -> None:
     choice, physics, camera = _params_and_camera(args)
     params = choice.params.with_kalman(False) if args.no_kalman else choice.params
     config = RunConfig(scenario, params, camera, seed=args.seed, duration_s=args.duration,
-                       save_frames=args.save_frames or args.video, physics=physics,
+                       save_frames=args.save_frames or args.video, chassis=physics,
                        preset_name=choice.preset_name, params_path=args.params)
     if args.set:
         from twin.axes import apply_axes, parse_setting

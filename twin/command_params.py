@@ -13,12 +13,12 @@ from typing import Optional
 from controller.car.config import car_params_of
 from controller.params import BASE_PRESET
 from controller.params_choice import ParamsChoice, choose_params
-from twin.physics_params import FollowerPhysics, file_physics
+from twin.chassis_params import ChassisParams, file_chassis
 
 
 def command_params(params_path: Optional[str | Path], preset_name: Optional[str], default_preset: str = BASE_PRESET,
-                   recorded: Optional[Path] = None) -> tuple[ParamsChoice, Optional[FollowerPhysics]]:
+                   recorded: Optional[Path] = None) -> tuple[ParamsChoice, Optional[ChassisParams]]:
     """The params choice (``choose_params``'s arguments) and the ``[twin]`` physics of its file (None without one)."""
     choice = choose_params(params_path, preset_name, default_preset, recorded)
     car_params_of(choice.file)
-    return choice, file_physics(choice.file)
+    return choice, file_chassis(choice.file)

@@ -29,7 +29,7 @@ MAX_DRIVE_S = 10.0
 
 def _drive(args: argparse.Namespace) -> int:
     from twin.command_params import command_params
-    from twin.physics_params import model_physics
+    from twin.chassis_params import model_chassis
     from twin.open_loop import SETTLE_S, measure_motion
     from twin.physics import TwinPhysics
     from twin.world import WorldOptions
@@ -40,8 +40,8 @@ def _drive(args: argparse.Namespace) -> int:
             raise ValueError(f"--{name.replace('_', '-')}: a duty must be in [0, 1], got {value!r}")
     if not MIN_DRIVE_S <= args.duration <= MAX_DRIVE_S:
         raise ValueError(f"--duration: must be in [{MIN_DRIVE_S:g}, {MAX_DRIVE_S:g}] s, got {args.duration!r}")
-    physics = command_params(args.params, None)[1] or model_physics()
-    twin = TwinPhysics.from_world(WorldOptions(physics=physics))
+    physics = command_params(args.params, None)[1] or model_chassis()
+    twin = TwinPhysics.from_world(WorldOptions(chassis=physics))
     settle_s = min(SETTLE_S, args.duration / 2)
     for start in DRIVE_STARTS:
         motion = measure_motion(twin, args.duty_left, args.duty_right, settle_s=settle_s,

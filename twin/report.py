@@ -16,7 +16,7 @@ from typing import Callable, Optional, Sequence
 from controller.params import Params
 from controller.runfolder import RunFolder
 from twin.camera import CameraConfig
-from twin.physics_params import FollowerPhysics
+from twin.chassis_params import ChassisParams
 from twin.plots import fig5_figure, save_figure
 from twin.run import RunConfig, RunResult, run_and_write
 from twin.scenarios import get_scenario
@@ -82,11 +82,11 @@ TABLE_COLUMNS = (
 
 
 def config_for(test: ReportTest, params: Params, camera: CameraConfig, seed: int,
-               physics: Optional[FollowerPhysics] = None, preset_name: Optional[str] = None,
+               physics: Optional[ChassisParams] = None, preset_name: Optional[str] = None,
                params_path: Optional[Path] = None) -> RunConfig:
     """The run of one test: its scenario, the filter on or off."""
     return RunConfig(get_scenario(test.scenario), params.with_kalman(test.kalman), camera,
-                     seed=seed, save_frames=True, physics=physics, preset_name=preset_name, params_path=params_path)
+                     seed=seed, save_frames=True, chassis=physics, preset_name=preset_name, params_path=params_path)
 
 
 def markdown_table(rows: Sequence[tuple[ReportTest, dict]]) -> str:
@@ -104,7 +104,7 @@ def markdown_table(rows: Sequence[tuple[ReportTest, dict]]) -> str:
 
 def write_report(out_dir: Path, params: Params, camera: CameraConfig, seed: int,
                  figures: Sequence[ReportFigure] = REPORT_FIGURES, preset_name: Optional[str] = None,
-                 physics: Optional[FollowerPhysics] = None, params_path: Optional[Path] = None, *,
+                 physics: Optional[ChassisParams] = None, params_path: Optional[Path] = None, *,
                  overhead_factor: int = 1, progress: bool = False,
                  on_run: Optional[Callable[[RunResult], None]] = None) -> Path:
     """Run every figure's tests into ``out_dir/<name>/`` with ``twin.run.run_and_write`` (figure and

@@ -29,7 +29,7 @@ from controller.telemetry import COLUMN_DTYPES, TelemetryRecord, TelemetryWriter
 from twin.camera import CameraConfig, FrameClock, LoggedClock, OnboardCamera
 from twin.faults import FAULT_COLUMNS, FaultConfig, FaultInjector
 from twin.look import LookConfig, apply_look
-from twin.physics_params import FollowerPhysics, params_text
+from twin.chassis_params import ChassisParams, params_text
 from twin.scenarios import Scenario
 from twin.leader import LeaderDriver, PathDriver, TruckSpec
 from twin.physics import TwinPhysics
@@ -64,7 +64,7 @@ class RunConfig:
     duration_s: Optional[float] = None
     """Simulated time; the scenario's own when None."""
     save_frames: bool = False
-    physics: Optional[FollowerPhysics] = None
+    chassis: Optional[ChassisParams] = None
     """The follower's physical parameters (a params file's ``[twin]`` table); the model's own when None."""
     preset_name: Optional[str] = None
     """The preset ``params`` started from, recorded in summary.json (it does not change the run)."""
@@ -113,8 +113,8 @@ class ClosedLoop:
         self.config = config
         scenario = config.scenario
         world = replace(scenario.world or WorldOptions(), ball=config.params.perception.color)
-        if config.physics is not None:
-            world = replace(world, physics=config.physics)
+        if config.chassis is not None:
+            world = replace(world, chassis=config.chassis)
         self.physics = TwinPhysics.from_world(world, own_model=config.look.active)  # the cached model stays as built
         if config.look.active:
             apply_look(self.physics.model.ptr, config.look)
@@ -293,7 +293,7 @@ def _summary(config: RunConfig, columns: dict[str, np.ndarray], wall_s: float) -
         "jitter_s": config.camera.jitter_s,
         "preset": config.preset_name,
         "params_file": None if config.params_path is None else str(Path(config.params_path).resolve()),
-        "twin_physics": "params file" if config.physics is not None else "model",
+        "twin_physics": "params file" if config.chassis is not None else "model",
         "ball": config.params.perception.color,
         "desired_range_m": config.params.steering.desired_range_m,
         **summarize(columns, config.params.steering.desired_range_m),
@@ -306,7 +306,7 @@ def run_params_text(config: RunConfig) -> str:
     """The run's effective params file: every controller table, and ``[twin]`` when the run set one."""
     source = f"preset {config.preset_name or 'unknown'}" + (f" + {config.params_path}" if config.params_path else "")
     header = f"Written by `twin run {config.scenario.name}`: the params it ran with ({source})."
-    return params_text(config.params, config.physics, header)
+    return params_text(config.params, config.chassis, header)
 
 
 def _simulate(config: RunConfig, folder: Optional[RunFolder], progress: bool) -> RunResult:

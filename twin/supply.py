@@ -32,7 +32,7 @@ from typing import Sequence
 
 @dataclass(frozen=True)
 class Supply:
-    """Battery and driver (Section III; ``twin.physics_params.FollowerPhysics`` names their sources)."""
+    """Battery and driver (Section III; ``twin.chassis_params.ChassisParams`` names their sources)."""
 
     battery_emf_v: float
     battery_resistance_ohm: float

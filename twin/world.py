@@ -5,7 +5,7 @@ follower and the truck are attached under their model names, so every element is
 addressed as ``follower/...`` or ``truck/...``, the same names ``models/scene.xml``
 gives them. The follower's free joint moves to its attachment frame, where MuJoCo
 requires it; the truck's frame is a mocap body, moved by ``twin.leader.LeaderDriver``.
-The follower's physical parameters (``WorldOptions.physics``, the ``[twin]`` table of a
+The follower's physical parameters (``WorldOptions.chassis``, the ``[twin]`` table of a
 params file) are written into its MJCF before it is attached.
 """
 from __future__ import annotations
@@ -17,7 +17,7 @@ from dm_control import mjcf
 
 from models import MODELS_DIR
 from twin.mjcf_schema import ensure_dcmotor
-from twin.physics_params import FollowerPhysics, apply_physics, model_physics, parse_follower
+from twin.chassis_params import ChassisParams, apply_chassis, model_chassis, parse_follower
 
 TRUCK_XML = MODELS_DIR / "leader" / "truck.xml"
 ROOM_XML = MODELS_DIR / "arena" / "room.xml"
@@ -34,8 +34,8 @@ class WorldOptions:
     """The LED penlight against the ball (Fig. 2)."""
     confusers: bool = False
     """Yellowish objects in the room that are not the ball."""
-    physics: FollowerPhysics = field(default_factory=model_physics)
-    """The follower's battery, driver, motors, gearbox friction and tyres (``twin.physics_params``)."""
+    chassis: ChassisParams = field(default_factory=model_chassis)
+    """The follower's battery, driver, motors, gearbox friction and tyres (``twin.chassis_params``)."""
 
     def __post_init__(self) -> None:
         if self.ball not in BALLS:
@@ -60,7 +60,7 @@ def build_world(options: WorldOptions = WorldOptions()) -> mjcf.RootElement:
     ensure_dcmotor()
     room = mjcf.from_path(str(ROOM_XML))
     follower = parse_follower()
-    apply_physics(follower, options.physics)
+    apply_chassis(follower, options.chassis)
     truck = mjcf.from_path(str(TRUCK_XML))
 
     if not options.confusers:

@@ -1,13 +1,13 @@
 """The follower's physical parameters: the ``[twin]`` table of a params file.
 
-``FollowerPhysics`` holds the numbers the calibration fits (``twin calibrate``) and a user may
+``ChassisParams`` holds the numbers the calibration fits (``twin calibrate``) and a user may
 set: battery and L293D (``twin.supply``), the motors, the gearbox friction and the tyres. Its
 defaults are read from ``models/follower/follower.xml``, which stays the one source of each
-number (its README says where each comes from and how faithful it is); ``apply_physics``
-writes a ``FollowerPhysics`` back into a parsed follower before ``twin.world`` compiles it.
+number (its README says where each comes from and how faithful it is); ``apply_chassis``
+writes a ``ChassisParams`` back into a parsed follower before ``twin.world`` compiles it.
 
->>> physics = load_physics("params.toml")            # doctest: +SKIP
->>> WorldOptions(physics=physics)                     # doctest: +SKIP
+>>> chassis = load_chassis("params.toml")            # doctest: +SKIP
+>>> WorldOptions(chassis=chassis)                     # doctest: +SKIP
 """
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ assert TABLE in OTHER_OWNERS
 
 
 @dataclass(frozen=True)
-class FollowerPhysics:
+class ChassisParams:
     """Physical parameters of the follower (Section III); torques and speeds at the wheel.
 
     Each field's bound is in its metadata (``controller.fields``); the defaults come from the model.
@@ -149,15 +149,15 @@ _SLOTS: dict[str, _Slot] = {
     "tyre_friction": _tyre_friction(),
     "front_axle_toe_deg": _front_axle_toe(),
 }
-assert set(_SLOTS) == {f.name for f in fields(FollowerPhysics)}
+assert set(_SLOTS) == {f.name for f in fields(ChassisParams)}
 
 
-def read_physics(follower: mjcf.RootElement) -> FollowerPhysics:
+def read_chassis(follower: mjcf.RootElement) -> ChassisParams:
     """The physical parameters a parsed ``follower.xml`` carries."""
-    return FollowerPhysics(**{name: slot.get(follower) for name, slot in _SLOTS.items()})
+    return ChassisParams(**{name: slot.get(follower) for name, slot in _SLOTS.items()})
 
 
-def apply_physics(follower: mjcf.RootElement, physics: FollowerPhysics) -> None:
+def apply_chassis(follower: mjcf.RootElement, physics: ChassisParams) -> None:
     """Write ``physics`` into a parsed ``follower.xml`` (before it is compiled)."""
     for name, slot in _SLOTS.items():
         slot.put(follower, getattr(physics, name))
@@ -170,37 +170,37 @@ def parse_follower() -> mjcf.RootElement:
 
 
 @functools.lru_cache(maxsize=1)
-def model_physics() -> FollowerPhysics:
+def model_chassis() -> ChassisParams:
     """The parameters of ``models/follower/follower.xml`` as it is: the defaults."""
-    return read_physics(parse_follower())
+    return read_chassis(parse_follower())
 
 
 # ---------------------------------------------------------------- TOML
 
-def physics_from_dict(table: Any) -> FollowerPhysics:
+def chassis_from_dict(table: Any) -> ChassisParams:
     """The model's parameters with the ``[twin]`` table's values replaced; errors name ``twin.<field>``."""
-    return replace_from_table(model_physics(), TABLE, table)
+    return replace_from_table(model_chassis(), TABLE, table)
 
 
-def file_physics(file: Optional[ParamsFile]) -> Optional[FollowerPhysics]:
+def file_chassis(file: Optional[ParamsFile]) -> Optional[ChassisParams]:
     """The ``[twin]`` table of a params file read once, on top of the model's values; None without a file.
 
     Raises ``ValueError`` naming the file and the entry (``params.toml: twin.tyre_friction: must be in (0, 10]``).
     """
-    return None if file is None else file.owned(TABLE, physics_from_dict)
+    return None if file is None else file.owned(TABLE, chassis_from_dict)
 
 
-def load_physics(path: str | Path) -> FollowerPhysics:
+def load_chassis(path: str | Path) -> ChassisParams:
     """Read the ``[twin]`` table of a params file (the model's values without one)."""
-    return file_physics(read_params_file(path))
+    return file_chassis(read_params_file(path))
 
 
-def dumps_physics(physics: FollowerPhysics) -> str:
+def dumps_chassis(physics: ChassisParams) -> str:
     """The ``[twin]`` table as TOML text, every field."""
     return dumps_tables({TABLE: dataclasses.asdict(physics)})
 
 
-def params_text(params: Params, physics: Optional[FollowerPhysics], header: Optional[str] = None) -> str:
+def params_text(params: Params, physics: Optional[ChassisParams], header: Optional[str] = None) -> str:
     """A complete params file: every controller table, then ``[twin]`` (left out when ``physics`` is None)."""
     tables = {**params_to_dict(params), **({} if physics is None else {TABLE: dataclasses.asdict(physics)})}
     return dumps_tables(tables, header)

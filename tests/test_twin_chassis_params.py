@@ -1,4 +1,4 @@
-"""twin/physics_params.py: the [twin] table, its validation, and its way into the compiled twin."""
+"""twin/chassis_params.py: the [twin] table, its validation, and its way into the compiled twin."""
 import dataclasses
 import math
 
@@ -7,14 +7,14 @@ import pytest
 
 from controller.params import load_params
 from models import MODELS_DIR
-from twin.physics_params import (FollowerPhysics, dumps_physics, load_physics, model_physics, physics_from_dict)
+from twin.chassis_params import (ChassisParams, dumps_chassis, load_chassis, model_chassis, chassis_from_dict)
 from twin.physics import TwinPhysics
 from twin.world import WorldOptions
 
 
 def test_the_defaults_are_the_mjcf_files():
     model = mujoco.MjModel.from_xml_path(str(MODELS_DIR / "follower" / "follower.xml"))
-    physics = model_physics()
+    physics = model_chassis()
     gains = {model.actuator(f"motor_{w}").name: model.actuator(f"motor_{w}").gainprm[:2] for w in ("fl", "rr")}
     assert gains["motor_fl"] == pytest.approx([physics.motor_resistance_ohm, physics.motor_constant_left_v_s_per_rad])
     assert gains["motor_rr"] == pytest.approx([physics.motor_resistance_ohm, physics.motor_constant_right_v_s_per_rad])
@@ -23,9 +23,9 @@ def test_the_defaults_are_the_mjcf_files():
 
 
 def test_world_options_carry_the_physics_into_the_compiled_model():
-    changed = dataclasses.replace(model_physics(), motor_constant_right_v_s_per_rad=0.3, tyre_friction=0.5,
+    changed = dataclasses.replace(model_chassis(), motor_constant_right_v_s_per_rad=0.3, tyre_friction=0.5,
                                   gear_static_friction_nm=0.09, battery_resistance_ohm=2.5)
-    m = TwinPhysics.from_world(WorldOptions(physics=changed)).model.ptr
+    m = TwinPhysics.from_world(WorldOptions(chassis=changed)).model.ptr
     assert m.actuator("follower/motor_fr").gainprm[1] == pytest.approx(0.3)
     assert m.actuator("follower/motor_fl").gainprm[1] == pytest.approx(changed.motor_constant_left_v_s_per_rad)
     assert m.actuator("follower/motor_rl").biasprm[4] == pytest.approx(0.09)  # LuGre static level
@@ -34,8 +34,8 @@ def test_world_options_carry_the_physics_into_the_compiled_model():
 
 
 def test_the_front_axle_toe_turns_both_front_wheels_and_only_them():
-    toed = dataclasses.replace(model_physics(), front_axle_toe_deg=-2.0)
-    m = TwinPhysics.from_world(WorldOptions(physics=toed)).model.ptr
+    toed = dataclasses.replace(model_chassis(), front_axle_toe_deg=-2.0)
+    m = TwinPhysics.from_world(WorldOptions(chassis=toed)).model.ptr
     half = math.radians(-2.0) / 2  # a yaw quaternion is (cos(a/2), 0, 0, sin(a/2))
     for wheel in ("wheel_fl", "wheel_fr"):
         assert m.body(f"follower/{wheel}").quat == pytest.approx([math.cos(half), 0, 0, math.sin(half)])
@@ -47,24 +47,24 @@ def test_a_params_file_sets_some_fields_and_keeps_the_rest(tmp_path):
     path = tmp_path / "car.toml"
     path.write_text('preset = "flown2019"\n[steering]\ndesired_range_m = 0.4\n'
                     "[twin]\ntyre_friction = 0.6\npwm_on_enable = true\n")
-    physics = load_physics(path)
+    physics = load_chassis(path)
     assert physics.tyre_friction == 0.6 and physics.pwm_on_enable is True
-    assert physics.motor_resistance_ohm == model_physics().motor_resistance_ohm
+    assert physics.motor_resistance_ohm == model_chassis().motor_resistance_ohm
     assert load_params(path).steering.desired_range_m == 0.4  # the controller skips [twin]
-    assert load_physics(tmp_path / "car.toml") == physics
+    assert load_chassis(tmp_path / "car.toml") == physics
 
 
 def test_a_file_without_twin_table_gives_the_model(tmp_path):
     path = tmp_path / "controller_only.toml"
     path.write_text("[steering]\ntheta0_deg = 10\n")
-    assert load_physics(path) == model_physics()
+    assert load_chassis(path) == model_chassis()
 
 
 def test_dumps_round_trips(tmp_path):
-    physics = dataclasses.replace(model_physics(), pwm_on_enable=True, gear_coulomb_friction_nm=0.0)
+    physics = dataclasses.replace(model_chassis(), pwm_on_enable=True, gear_coulomb_friction_nm=0.0)
     path = tmp_path / "twin.toml"
-    path.write_text(dumps_physics(physics))
-    assert load_physics(path) == physics
+    path.write_text(dumps_chassis(physics))
+    assert load_chassis(path) == physics
 
 
 @pytest.mark.parametrize("table,message", [
@@ -82,27 +82,27 @@ def test_dumps_round_trips(tmp_path):
 ])
 def test_bad_entries_are_named(table, message):
     with pytest.raises(ValueError, match=message):
-        physics_from_dict(table)
+        chassis_from_dict(table)
 
 
 def test_bad_file_names_the_file_and_the_entry(tmp_path):
     path = tmp_path / "mine.toml"
     path.write_text("[twin]\ntyre_friction = -0.3\n")
     with pytest.raises(ValueError, match=r"mine\.toml: twin\.tyre_friction: must be in \(0, 10\], got -0\.3"):
-        load_physics(path)
+        load_chassis(path)
     with pytest.raises(ValueError, match=r"missing\.toml: no such params file"):
-        load_physics(tmp_path / "missing.toml")
+        load_chassis(tmp_path / "missing.toml")
 
 
 def test_physics_is_frozen():
     with pytest.raises(dataclasses.FrozenInstanceError):
-        model_physics().tyre_friction = 1.0  # type: ignore[misc]
-    assert isinstance(model_physics(), FollowerPhysics)
+        model_chassis().tyre_friction = 1.0  # type: ignore[misc]
+    assert isinstance(model_chassis(), ChassisParams)
 
 
 def test_every_field_declares_its_unit_bound_and_equation():
     """The [twin] table is checked by the same metadata loop as the controller's params (controller.fields)."""
-    for f in dataclasses.fields(FollowerPhysics):
+    for f in dataclasses.fields(ChassisParams):
         assert f.metadata.get("eq"), f.name
-        assert f.metadata.get("flag") or (f.metadata["unit"] and getattr(model_physics(), f.name)
+        assert f.metadata.get("flag") or (f.metadata["unit"] and getattr(model_chassis(), f.name)
                                           in f.metadata["bound"]), f.name
