@@ -32,12 +32,12 @@ from controller.runlog import PARAMS_NAME, RecordedRun, load_run
 from twin.camera import CameraConfig
 from twin.command_params import command_params
 from twin.leader_path import LeaderPath, read_leader_path
-from twin.physics import Pose2D, TwinPhysics
+from twin.physics import Pose2D
 from twin.chassis_params import ChassisParams
 from twin.run import RunConfig, RunResult, json_ready, run, run_and_write
 from twin.scenarios import Scenario, get_scenario
 from twin.summary import blind_spans
-from twin.world import WorldOptions
+from twin.world import camera_and_ball_offsets_m
 
 SUMMARY_NAME = "summary.json"
 
@@ -93,12 +93,9 @@ def _camera(summary: Optional[dict]) -> CameraConfig:
     return replace(camera, **changes)
 
 
-def ball_ahead_m(physics: Optional[ChassisParams]) -> float:
-    """How far the ball's centre sits ahead of the truck's origin along its heading (the model's offset)."""
-    twin = TwinPhysics.from_world(WorldOptions(chassis=physics) if physics else WorldOptions())
-    twin.place_leader(Pose2D(0.0, 0.0, 0.0))
-    twin.sync_kinematics()
-    return float(twin.ball_position()[0])
+def ball_ahead_m() -> float:
+    """How far the ball's centre sits ahead of the truck's origin along its heading (``truck.xml``'s offset)."""
+    return -camera_and_ball_offsets_m()[1]
 
 
 def image_azimuths_deg(perception: PerceptionParams) -> tuple[float, float]:
@@ -171,7 +168,7 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
                                     np.asarray(run.log["duty_right"], float), physics=physics, camera=camera,
                                     render=False)
         yaw = drive.yaw_deg
-        ahead = ball_ahead_m(physics)
+        ahead = ball_ahead_m()
         range_m = np.asarray(run.log.get("range_m", np.full(run.n_frames, np.nan)), float)
         angle_deg = np.asarray(run.log.get("angle_deg", np.full(run.n_frames, np.nan)), float)
         sheet = obscured_spans(t_s, visible, angle_deg, params.perception)

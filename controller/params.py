@@ -244,9 +244,13 @@ def params_to_dict(params: Params) -> dict[str, dict[str, Any]]:
     return out
 
 
-def dumps_params(params: Params) -> str:
-    """TOML text of every parameter, one table per stage."""
-    return dumps_tables(params_to_dict(params))
+def dumps_params(params: Params, header: Optional[str] = None) -> str:
+    """TOML text of every parameter, one table per stage, on top of ``preset = "paper"``.
+
+    The preset line makes the file exact whatever a command's default preset: the fields left out
+    (``None``, which TOML cannot hold) are ``paper``'s, so they must not come from another preset.
+    """
+    return dumps_tables(params_to_dict(params), header, top={"preset": BASE_PRESET})
 
 
 def save_params(params: Params, path: str | Path) -> None:

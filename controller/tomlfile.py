@@ -98,8 +98,10 @@ def toml_value(value: Any) -> str:
     raise TypeError(f"cannot write {value!r} to TOML")
 
 
-def dumps_tables(tables: Mapping[str, Mapping[str, Any]], header: Optional[str] = None) -> str:
-    """TOML text of ``{table: {key: value}}``, the tables a blank line apart; ``header`` as comment lines on top.
+def dumps_tables(tables: Mapping[str, Mapping[str, Any]], header: Optional[str] = None,
+                 top: Optional[Mapping[str, Any]] = None) -> str:
+    """TOML text of ``{table: {key: value}}``, the tables a blank line apart; ``header`` as comment lines on top,
+    then the ``top`` keys (``preset = ...``) before the first table.
 
     >>> print(dumps_tables({"car": {"watchdog_s": 0.4, "buttons_pull_up": False}}, "mine"), end="")
     # mine
@@ -111,4 +113,5 @@ def dumps_tables(tables: Mapping[str, Mapping[str, Any]], header: Optional[str] 
     comment = "".join(f"# {line}\n" for line in header.splitlines()) + "\n" if header else ""
     blocks = ["".join([f"[{name}]\n", *(f"{k} = {toml_value(v)}\n" for k, v in values.items())])
               for name, values in tables.items()]
-    return comment + "\n".join(blocks)
+    keys = "".join(f"{k} = {toml_value(v)}\n" for k, v in (top or {}).items())
+    return comment + (keys + "\n" if keys else "") + "\n".join(blocks)

@@ -24,7 +24,7 @@ def main(argv: list[str]) -> int:
     run_dir, track_csv, offset = argv[0], argv[1], float(argv[2])
     reenactment, drive = prepare(run_dir, params_file=argv[3] if len(argv) > 3 else None)
     path, t_s = reenactment.scenario.leader_path, np.asarray(reenactment.frame_times_s)
-    ahead = ball_ahead_m(reenactment.physics)
+    ahead = ball_ahead_m()
     ball = np.column_stack([path.x_m + ahead * np.cos(np.radians(path.yaw_deg)),
                             path.y_m + ahead * np.sin(np.radians(path.yaw_deg))])  # the video tracks the ball
     tracks = ov.read_table(track_csv, ov.TRACK_COLUMNS)

@@ -28,7 +28,6 @@ def test_a_params_file_is_read_once_on_top_of_its_preset_line_else_of_the_runs_d
     import controller.tomlfile
     from calibration.reenact import _settings
     from controller.runlog import load_run
-    from twin.chassis_params import model_chassis
 
     read, reads = controller.tomlfile.read_text_file, []
     monkeypatch.setattr(controller.tomlfile, "read_text_file", lambda path, *a: reads.append(path) or read(path, *a))
@@ -43,7 +42,7 @@ def test_a_params_file_is_read_once_on_top_of_its_preset_line_else_of_the_runs_d
     assert source == f"{given} (--params) on preset flown2019 (the default)"
     given.write_text('preset = "paper"\n')  # no [twin] table: the model's physics (fitted to the 2019 runs too)
     params, source, physics = _settings(run, str(given), "flown2019")
-    assert params == preset("paper").with_kalman(False) and physics == model_chassis()
+    assert params == preset("paper").with_kalman(False) and physics is None
 
 
 def test_a_twin_run_re_enacted_is_itself_byte_for_byte(tmp_path):

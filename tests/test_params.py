@@ -195,3 +195,11 @@ def test_the_one_toml_writer_reads_back_every_kind_of_value():
     text = dumps_tables(tables, "two lines\nof header")
     assert text.startswith("# two lines\n# of header\n\n[a]\n") and "\n\n[b]\n" in text
     assert tomllib.loads(text) == tables
+
+
+def test_a_saved_paper_file_reads_back_as_paper_on_top_of_any_preset(tmp_path):
+    """``inner_cutoff_deg`` is None in ``paper`` and 80 in ``flown2019``; TOML has no null, so the
+    file's ``preset = "paper"`` line is what keeps a dump of paper exact."""
+    path = tmp_path / "params.toml"
+    save_params(preset("paper"), path)
+    assert load_params(path, base=preset("flown2019")) == preset("paper")

@@ -7,7 +7,9 @@ import pytest
 
 from controller.params import load_params
 from models import MODELS_DIR
-from twin.chassis_params import (ChassisParams, dumps_chassis, load_chassis, model_chassis, chassis_from_dict)
+from controller.params import preset, read_params_file
+from twin.chassis_params import (ChassisParams, chassis_from_dict, file_chassis, load_chassis, model_chassis,
+                                 params_text)
 from twin.physics import TwinPhysics
 from twin.world import WorldOptions
 
@@ -58,13 +60,17 @@ def test_a_file_without_twin_table_gives_the_model(tmp_path):
     path = tmp_path / "controller_only.toml"
     path.write_text("[steering]\ntheta0_deg = 10\n")
     assert load_chassis(path) == model_chassis()
+    assert file_chassis(read_params_file(path)) is None   # the run is on the model's physics, not the file's
 
 
-def test_dumps_round_trips(tmp_path):
+def test_a_complete_params_file_round_trips_on_any_default_preset(tmp_path):
     physics = dataclasses.replace(model_chassis(), pwm_on_enable=True, gear_coulomb_friction_nm=0.0)
-    path = tmp_path / "twin.toml"
-    path.write_text(dumps_chassis(physics))
-    assert load_chassis(path) == physics
+    path = tmp_path / "params.toml"
+    for name in ("paper", "flown2019"):
+        path.write_text(params_text(preset(name), physics, "a test"))
+        assert load_chassis(path) == physics
+        # paper's inner cutoff is None, which TOML cannot hold: the file's preset line keeps it paper's
+        assert read_params_file(path).params(preset("flown2019")) == preset(name)
 
 
 @pytest.mark.parametrize("table,message", [

@@ -20,7 +20,7 @@ from typing import Any, Callable, Optional
 from dm_control import mjcf
 
 from controller.fields import REQUIRED, check_fields, flag, number, replace_from_table
-from controller.params import OTHER_OWNERS, Params, ParamsFile, params_to_dict, read_params_file
+from controller.params import BASE_PRESET, OTHER_OWNERS, Params, ParamsFile, params_to_dict, read_params_file
 from controller.tomlfile import dumps_tables
 from models import MODELS_DIR
 from twin.supply import Supply
@@ -183,24 +183,21 @@ def chassis_from_dict(table: Any) -> ChassisParams:
 
 
 def file_chassis(file: Optional[ParamsFile]) -> Optional[ChassisParams]:
-    """The ``[twin]`` table of a params file read once, on top of the model's values; None without a file.
+    """The ``[twin]`` table of a params file read once, on top of the model's values; None without a file
+    or without a ``[twin]`` table (the model's physics).
 
     Raises ``ValueError`` naming the file and the entry (``params.toml: twin.tyre_friction: must be in (0, 10]``).
     """
-    return None if file is None else file.owned(TABLE, chassis_from_dict)
+    return None if file is None or not file.has(TABLE) else file.owned(TABLE, chassis_from_dict)
 
 
 def load_chassis(path: str | Path) -> ChassisParams:
     """Read the ``[twin]`` table of a params file (the model's values without one)."""
-    return file_chassis(read_params_file(path))
-
-
-def dumps_chassis(physics: ChassisParams) -> str:
-    """The ``[twin]`` table as TOML text, every field."""
-    return dumps_tables({TABLE: dataclasses.asdict(physics)})
+    return file_chassis(read_params_file(path)) or model_chassis()
 
 
 def params_text(params: Params, physics: Optional[ChassisParams], header: Optional[str] = None) -> str:
-    """A complete params file: every controller table, then ``[twin]`` (left out when ``physics`` is None)."""
+    """A complete params file: every controller table on ``paper`` (``dumps_params``), then ``[twin]``
+    (left out when ``physics`` is None)."""
     tables = {**params_to_dict(params), **({} if physics is None else {TABLE: dataclasses.asdict(physics)})}
-    return dumps_tables(tables, header)
+    return dumps_tables(tables, header, top={"preset": BASE_PRESET})
