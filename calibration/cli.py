@@ -155,6 +155,12 @@ def _make_scenario(args: argparse.Namespace) -> int:
         raise ValueError(f"--name {args.name!r}: expected lower-case letters, digits, '-' and '_' (a file name)")
     if not out.is_dir():
         raise ValueError(f"--out {out}: no such folder")
+    from twin.scenarios import INVENTED, SCENARIOS
+
+    if args.name in INVENTED or (args.name in SCENARIOS and out.resolve() != SCENARIO_DIR.resolve()):
+        raise ValueError(f"--name {args.name!r}: a scenario of that name exists already "
+                         + ("(an invented one)" if args.name in INVENTED else f"(in {SCENARIO_DIR})")
+                         + "; two scenarios of one name would break every command that lists them")
     scenario = make_scenario(args.source, args.name, args.description)
     path = write_scenario(scenario, out, f"Written by `twin make-scenario {args.source} --name {args.name}` "
                                          "(calibration/scenario_make.py): regenerate it, do not edit it.")

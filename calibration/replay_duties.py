@@ -300,6 +300,8 @@ def format_bins(rows: list[dict]) -> str:
 def bins_verdict(bins: list[dict]) -> str:
     """The fidelity target's line: how many judged bins the twin's true median meets."""
     judged = [b for b in bins if b["judged"]]
+    if not judged:
+        return f"target: no duty bin with >= {MIN_BIN_FRAMES} real frames: not judged"
     met = sum(b["within_true"] for b in judged)
     return (f"target: {met} of {len(judged)} duty bins with >= {MIN_BIN_FRAMES} real frames within "
             f"{100 * TOLERANCE_FRAC:g} % (or {TOLERANCE_DPS:g} deg/s) of the real car's median"

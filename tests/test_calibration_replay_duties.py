@@ -111,3 +111,12 @@ def test_the_model_meets_the_pivot_the_section3_fit_misses(real_runs, tmp_path):
         assert [round(b["duty_left_median"], 2) for b in bins] == [0.26] and bins[0]["judged"]
     assert section3[0]["true_over_real"] > 2.0 and not section3[0]["within_true"]
     assert model[0]["true_over_real"] == pytest.approx(1.0, abs=0.15) and model[0]["within_true"]
+
+
+def test_the_verdict_judges_nothing_without_a_bin_of_enough_frames():
+    from calibration.replay_duties import MIN_BIN_FRAMES, bins_verdict
+
+    few = [{"judged": False, "within_true": False}]
+    assert bins_verdict(few) == f"target: no duty bin with >= {MIN_BIN_FRAMES} real frames: not judged"
+    assert bins_verdict([{"judged": True, "within_true": True}, *few]).startswith("target: 1 of 1 duty bins")
+    assert bins_verdict([{"judged": True, "within_true": False}]).endswith(": NOT met")

@@ -105,7 +105,9 @@ def test_make_scenario_writes_a_scenario_twin_run_reads(real_runs, tmp_path, cap
     for argv, message in ((["README.md", "--name", "x"], "expected a run folder or an overhead calibration .toml"),
                           ([run_dir, "--name", "a/b"], "--name 'a/b': expected lower-case"),
                           ([str(REPO / "data" / "overhead" / "leftTurnKalman.toml"), "--name", "x",
-                            "--out", str(tmp_path)], "expected a [circle.truck] table")):
+                            "--out", str(tmp_path)], "expected a [circle.truck] table"),
+                          ([run_dir, "--name", "circle", "--out", str(tmp_path)], "(an invented one)"),
+                          ([run_dir, "--name", "circle-2019", "--out", str(tmp_path)], "exists already (in ")):
         assert main(["make-scenario", *argv]) == 2
         err = capsys.readouterr().err.strip()
         assert message in err and "\n" not in err
