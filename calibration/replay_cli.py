@@ -57,7 +57,7 @@ def add_replay_duties(subparsers: argparse._SubParsersAction) -> None:
                                                       "from both cameras' frames, per frame and by duty pair")
     rep.add_argument("run_dir", type=Path, help="run folder: telemetry.csv (2019 or this project's) and frames.npz")
     rep.add_argument("--out", type=Path, help="output folder (default out/replay/RUN_NAME)")
-    rep.add_argument("--preset", default="paper", help="controller preset the params start from (default paper)")
+    rep.add_argument("--preset", help="controller preset the params start from (default paper)")
     rep.add_argument("--params", type=Path, help="params file on top of its own preset line, else of --preset: its "
                                                  "[twin] table sets the car's physics, its [perception] the camera's "
                                                  "field of view (Eq. 13)")

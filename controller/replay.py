@@ -24,7 +24,6 @@ import numpy as np
 
 from controller.follower import Follower
 from controller.params import Params
-from controller.params_choice import choose_params
 from controller.perception import Detection, measurement, not_visible
 from controller.runlog import PARAMS_NAME, RecordedRun, load_run
 from controller.telemetry import TelemetryRecord, TelemetryWriter, records_to_columns
@@ -181,13 +180,12 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    from controller.car.config import car_params_of  # only the command checks [car]; importing replay loads no car
+    from controller.car.config import choose_checked  # only the command checks [car]; importing replay loads no car
 
     args = _parser().parse_args(argv)
     try:
         run = load_run(args.run_dir)
-        choice = choose_params(args.params, args.preset, DEFAULT_PRESET, recorded=run.path / PARAMS_NAME)
-        car_params_of(choice.file)  # a file the car would refuse is refused here too
+        choice, _ = choose_checked(args.params, args.preset, DEFAULT_PRESET, recorded=run.path / PARAMS_NAME)
         params, source_of_params = choice.params, f"params: {choice.source}"
         rp = replay(run, params, kalman=False if args.no_kalman else None, from_log=args.from_log)
     except ValueError as err:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 def _add_run_options(parser: argparse.ArgumentParser) -> None:
     """Options shared by ``run`` and ``report``."""
-    parser.add_argument("--preset", default="paper", help="controller preset: paper (default) or flown2019")
+    parser.add_argument("--preset", help="controller preset: paper (default) or flown2019")
     parser.add_argument("--params", type=Path, help="params TOML, on top of its own preset line, else of --preset; "
                                                     "its [twin] table sets the physics")
     parser.add_argument("--seed", type=int, default=0, help="seed of frame jitter and sensor noise (default 0)")

@@ -10,15 +10,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
-from controller.car.config import car_params_of
+from controller.car.config import choose_checked
 from controller.params import BASE_PRESET
-from controller.params_choice import ParamsChoice, choose_params
+from controller.params_choice import ParamsChoice
 from twin.chassis_params import ChassisParams, file_chassis
 
 
 def command_params(params_path: Optional[str | Path], preset_name: Optional[str], default_preset: str = BASE_PRESET,
                    recorded: Optional[Path] = None) -> tuple[ParamsChoice, Optional[ChassisParams]]:
     """The params choice (``choose_params``'s arguments) and the ``[twin]`` physics of its file (None without one)."""
-    choice = choose_params(params_path, preset_name, default_preset, recorded)
-    car_params_of(choice.file)
+    choice, _ = choose_checked(params_path, preset_name, default_preset, recorded)
     return choice, file_chassis(choice.file)

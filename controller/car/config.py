@@ -19,7 +19,8 @@ from typing import Any, Callable, Optional
 
 from controller.fields import check_fields, flag, integer, number, replace_from_table, words
 from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
-from controller.params import OTHER_OWNERS, Params, ParamsFile, read_params_file
+from controller.params import BASE_PRESET, OTHER_OWNERS, Params, ParamsFile, read_params_file
+from controller.params_choice import ParamsChoice, choose_params
 
 TABLE = "car"
 """The car's table of a params file (one of the tables the controller leaves to its owners)."""
@@ -127,6 +128,14 @@ def car_params_of(file: Optional[ParamsFile]) -> CarParams:
     Raises ``ValueError`` naming the file and the bad entry.
     """
     return CarParams() if file is None else file.owned(TABLE, car_params_from_dict)
+
+
+def choose_checked(params_path: Optional[str | Path], preset_name: Optional[str], default_preset: str = BASE_PRESET,
+                   recorded: Optional[Path] = None) -> tuple[ParamsChoice, CarParams]:
+    """``choose_params`` with the chosen file's ``[car]`` table checked (and built) as ``follower-car run``
+    builds it, so that a file the car would refuse is refused by every command."""
+    choice = choose_params(params_path, preset_name, default_preset, recorded)
+    return choice, car_params_of(choice.file)
 
 
 def load_config(path: str | Path, base: Optional[Params] = None) -> tuple[Params, CarParams]:

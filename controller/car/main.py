@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 from controller.car.camera import PACES, is_recorded_run, open_source
-from controller.car.config import CarParams, car_params_of
+from controller.car.config import CarParams, choose_checked
 from controller.car.deps import MissingDependency
 from controller.car.drive import L293DDrive
 from controller.car.gpio import dry_run_pin_factory, hardware_pin_factory
@@ -32,7 +32,6 @@ from controller.car.recorder import assemble_frames
 from controller.car.safety import SafetyGuard
 from controller.follower import Follower
 from controller.params import Params
-from controller.params_choice import choose_params
 
 log = logging.getLogger("controller.car")
 
@@ -81,8 +80,8 @@ def shutdown_action(command: Sequence[str], *, dry_run: bool, timeout_s: float) 
 
 def _config(args: argparse.Namespace) -> tuple[Params, CarParams]:
     """The controller's params (``controller.params_choice``) and the ``[car]`` table of the options."""
-    choice = choose_params(args.params, args.preset)
-    return choice.params, car_params_of(choice.file)
+    choice, car_params = choose_checked(args.params, args.preset)
+    return choice.params, car_params
 
 
 def _run(args: argparse.Namespace) -> int:
