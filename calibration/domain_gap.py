@@ -7,7 +7,7 @@ loop in each scenario of ``twin list`` (seed 0, the ``paper`` preset), from the 
 
 - the image mean (8-bit, median over frames) and the saturated share (pixels whose every
   channel is >= 230, Section V's window);
-- the ball's median RGB inside the mask of Eq. 11 (frames with at least ``MIN_BALL_PX``);
+- the ball's median RGB inside the mask of Eq. 11 (frames where the detector sees the ball);
 - the peak score p_p (Eq. 10) and the mask's area A_L (Eq. 12) by range: the twin's true
   range (``true_range_m``), else the run's own Eq. 14 range (``range_m``; the 2019 car's agrees
   with the overhead video within +1.2 cm on ``leftTurnKalman``);
@@ -39,8 +39,6 @@ AREA_DETECTOR = preset("paper")
 """The mask whose area is tabled against range: the ``paper`` preset's, which the twin's range constant assumes."""
 SATURATED_LEVEL = 230
 """8-bit level that every channel of a saturated pixel reaches (the window's, Section V)."""
-MIN_BALL_PX = 5
-"""The 2019 car's smallest target (0.1 % of 80x60)."""
 RANGE_BINS_M = (0.3, 0.55, 0.75, 1.0, 1.5)
 SHIPPED_RUNS = Path(__file__).resolve().parents[1] / "data" / "real_runs"
 
@@ -79,7 +77,7 @@ def frame_stats(name: str, frames: np.ndarray, t_s: np.ndarray, range_m: np.ndar
     balls, peaks, areas, ranges, ratios = [], [], [], [], []
     for frame, r in zip(frames, range_m):
         found = detect(frame, DETECTOR, with_mask=True)
-        if not found.visible or found.area_px < MIN_BALL_PX:
+        if not found.visible:  # the detector's min_area_pct: the 2019 car's smallest target
             continue
         balls.append(np.median(frame[found.mask], axis=0))
         peaks.append(found.peak_score)

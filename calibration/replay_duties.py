@@ -152,17 +152,24 @@ def logged_inputs(run: RecordedRun) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return tuple(values)
 
 
+def logged_run(run_dir: str | Path, why: str) -> tuple[RecordedRun, np.ndarray, np.ndarray, np.ndarray]:
+    """A run folder with frames and its logged inputs (``logged_inputs``); ``ValueError`` naming the folder
+    when it has no frames.npz (``why`` says what the frames are for) or fewer than 3 frames."""
+    run = load_run(run_dir)
+    if run.camera is None:
+        raise ValueError(f"{run.path}: no frames.npz; {why}")
+    t_s, duty_left, duty_right = logged_inputs(run)
+    if len(t_s) < 3:
+        raise ValueError(f"{run.path}: {len(t_s)} frames; the odometry needs at least 3")
+    return run, t_s, duty_left, duty_right
+
+
 def replay_run(run_dir: str | Path, *, physics: Optional[ChassisParams] = None,
                perception: Optional[PerceptionParams] = None, camera: CameraConfig = CameraConfig(),
                start: Pose2D = START, seed: int = 0, odometry: OdometryConfig = OdometryConfig()) -> Replay:
     """Replay a run folder's duties on the twin; the odometry of both cameras, frame by frame and by duty pair."""
-    run = load_run(run_dir)
-    if run.camera is None:
-        raise ValueError(f"{run.path}: no frames.npz; the replay reads the yaw rate from the run's own frames "
-                         "(twin runs: `twin run ... --save-frames`)")
-    t_s, duty_left, duty_right = logged_inputs(run)
-    if len(t_s) < 3:
-        raise ValueError(f"{run.path}: {len(t_s)} frames; the odometry needs at least 3")
+    run, t_s, duty_left, duty_right = logged_run(
+        run_dir, "the replay reads the yaw rate from the run's own frames (twin runs: `twin run ... --save-frames`)")
     drive = drive_logged_duties(t_s, duty_left, duty_right, physics=physics, camera=camera, start=start, seed=seed)
     real = estimate_yaw(run.camera, t_s, perception, odometry)
     twin = estimate_yaw(drive.frames, t_s, perception, odometry)

@@ -22,9 +22,8 @@ import numpy as np
 
 from calibration.measurements import Run
 from calibration.odometry import estimate_yaw, window_rates
-from calibration.replay_duties import drive_logged_duties, duty_bins, logged_inputs
+from calibration.replay_duties import drive_logged_duties, duty_bins, logged_run
 from controller.params import PerceptionParams
-from controller.runlog import load_run
 from twin.camera import CameraConfig
 from twin.chassis_params import ChassisParams
 
@@ -64,12 +63,8 @@ def window_confidence(pair_ncc: np.ndarray, first: np.ndarray, last: np.ndarray)
 
 def load_series(run: Run, perception: Optional[PerceptionParams] = None) -> RunSeries:
     """Read a ``[[run]]`` entry's folder and its odometry; ``ValueError`` naming the folder when it cannot be used."""
-    recorded = load_run(run.path)
-    if recorded.camera is None:
-        raise ValueError(f"{run.path}: no frames.npz; a [[run]] is fitted by the yaw rate read from its own frames")
-    t_s, duty_left, duty_right = logged_inputs(recorded)
-    if len(t_s) < 3:
-        raise ValueError(f"{run.path}: {len(t_s)} frames; the odometry needs at least 3")
+    recorded, t_s, duty_left, duty_right = logged_run(
+        run.path, "a [[run]] is fitted by the yaw rate read from its own frames")
     track = estimate_yaw(recorded.camera, t_s, perception)
     series = RunSeries(recorded.path.name, t_s, duty_left, duty_right, track.yaw_rate_dps, track.rate_from,
                        track.rate_to, window_confidence(track.pair_ncc, track.rate_from, track.rate_to), run.sigma_dps)

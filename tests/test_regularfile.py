@@ -27,8 +27,8 @@ def test_a_regular_file_opens_and_a_link_to_it_only_when_links_are_followed(tmp_
         with os.fdopen(open_regular(path, what="params", expected="a TOML file"), "rb") as f:
             assert f.read() == b"x = 1\n"
     assert _refused(link, **RUN_FOLDER) == f"{link}: a symlink, expected a regular file; refusing to follow it"
-    fd = open_regular(target, **RUN_FOLDER)
-    os.close(fd)
+    with os.fdopen(open_regular(target, **RUN_FOLDER), "rb") as f:
+        assert f.read() == b"x = 1\n"
 
 
 def test_missing_files_and_folders_are_named(tmp_path):
@@ -51,3 +51,9 @@ def test_params_files_follow_links_and_run_folders_refuse_them(tmp_path):
     (run / "frames.json").write_text('{"shape": [60, 80, 3]}')
     with pytest.raises(ValueError, match=r"telemetry\.csv: no such run folder file"):
         assemble_frames(run)
+    elsewhere = tmp_path / "elsewhere.csv"
+    elsewhere.write_text("t_s\n0.0\n")
+    (run / "telemetry.csv").symlink_to(elsewhere)
+    with pytest.raises(ValueError, match=r"telemetry\.csv: a symlink; a run folder holds only regular files"):
+        assemble_frames(run)
+    assert elsewhere.read_text() == "t_s\n0.0\n"   # recovery truncates the CSV: not through a link

@@ -28,6 +28,7 @@ import numpy as np  # noqa: E402
 
 from controller.follower import Follower  # noqa: E402
 from controller.params import preset  # noqa: E402
+from controller.frame_size import FRAME_SHAPE  # noqa: E402
 from twin import gl  # noqa: E402
 from twin.camera import CameraConfig, OnboardCamera, give_back_renderer, take_renderer  # noqa: E402
 from twin.bench_table import table_head, table_row  # noqa: E402
@@ -158,7 +159,7 @@ def start_up_costs_s() -> dict[str, float]:
     costs["cached world"] = _best_s(lambda: TwinPhysics.from_world(options))
     physics = TwinPhysics.from_world(options)
     model = physics.model.ptr
-    size = (CameraConfig().height_px, CameraConfig().width_px)
+    size = FRAME_SHAPE
     costs["new renderer"] = _best_s(lambda: mujoco.Renderer(model, *size).close())
     costs["pooled renderer"] = _best_s(lambda: give_back_renderer(model, take_renderer(model, *size)))
     return costs

@@ -38,15 +38,13 @@ FIG5_TESTS = (
     ReportTest("sporadic-obscuration-no-kalman", "sporadic obscuration, Kalman off", "sporadic-obscuration", False),
 )
 
-FIG5_2019_TESTS = (
-    ReportTest("circle-2019-kalman", "2019 30 s circle, Kalman on", "circle-2019", True),
-    ReportTest("left-turn-2019-kalman", "2019 left turn, Kalman on", "left-turn-2019", True),
-    ReportTest("left-turn-2019-no-kalman", "2019 left turn, Kalman off", "left-turn-2019", False),
-    ReportTest("sporadic-obscuration-2019-kalman", "2019 sporadic obscuration, Kalman on", "sporadic-obscuration-2019",
-               True),
-    ReportTest("sporadic-obscuration-2019-no-kalman", "2019 sporadic obscuration, Kalman off",
-               "sporadic-obscuration-2019", False),
-)
+def _on_2019(test: ReportTest) -> ReportTest:
+    """A Fig. 5 test on its scenario rebuilt from the 2019 run (``NAME-2019``)."""
+    scenario = f"{test.scenario}-2019"
+    return ReportTest(test.name.replace(test.scenario, scenario, 1), f"2019 {test.title}", scenario, test.kalman)
+
+
+FIG5_2019_TESTS = tuple(_on_2019(test) for test in FIG5_TESTS)
 """The same five tests on the scenarios rebuilt from the 2019 runs (``twin/scenario_data``)."""
 
 
