@@ -26,16 +26,16 @@ rebuilds them from a run folder or an overhead calibration; ``calibration.scenar
     turn_radius_m = 0.897                  # positive to the left; inf straight
 
 Floats are written with ``repr`` (exact round trip). ``twin`` reads these files only; it never
-imports ``calibration``. They are parsed with ``tomllib`` here rather than ``controller.tomlfile``:
-``twin list`` reads them, and importing ``controller`` loads filterpy and SciPy.
+imports ``calibration``. They are read and their values written through ``controller.tomlfile``
+(which loads neither filterpy nor SciPy, so ``twin list`` stays light).
 """
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from controller.tomlfile import brief, load_toml, toml_value
 from twin.leader_path import read_leader_path
 from twin.pose import Pose2D
 
@@ -50,14 +50,6 @@ _KEYS = {"name", "description", "source", "duration_s", "sheet_raised_s", "leade
          "leader_start", "segment"}
 _POSE_KEYS = ("x_m", "y_m", "yaw_deg")
 _SEGMENT_KEYS = ("duration_s", "speed_mps", "turn_radius_m")
-MAX_FILE_BYTES = 1 << 16
-"""A scenario file is a few hundred bytes (its path is a CSV beside it)."""
-
-
-def brief(value: Any) -> str:
-    """``repr(value)`` cut to 60 characters for an error message."""
-    text = repr(value)
-    return text if len(text) <= 60 else text[:60] + "..."
 
 
 def _number(value: Any, where: str, *, allow_inf: bool = False) -> float:
@@ -144,15 +136,7 @@ def read_scenario(path: str | Path) -> Scenario:
                         sheet_raised_s=_spans(tables.get("sheet_raised_s", []), duration),
                         leader_path=leader_path, start=start, source=_text(tables, "source") or None)
 
-    try:
-        data = path.read_bytes()
-        if len(data) > MAX_FILE_BYTES:
-            raise ValueError(f"larger than {MAX_FILE_BYTES} bytes, too large for a scenario file")
-        return build(tomllib.loads(data.decode("utf-8-sig")))
-    except OSError as err:
-        raise ValueError(f"{path}: cannot read a scenario ({err.strerror or err})") from None
-    except (ValueError, UnicodeDecodeError) as err:  # tomllib.TOMLDecodeError is a ValueError
-        raise ValueError(f"{path}: {str(err)[:300]}") from None
+    return load_toml(path, build, "scenario")
 
 
 def data_scenarios(folder: Path = SCENARIO_DIR) -> tuple[Scenario, ...]:
@@ -160,16 +144,8 @@ def data_scenarios(folder: Path = SCENARIO_DIR) -> tuple[Scenario, ...]:
     return tuple(sorted((read_scenario(p) for p in folder.glob("*.toml")), key=lambda s: s.name))
 
 
-def _toml_float(value: float) -> str:
-    return "inf" if value == math.inf else "-inf" if value == -math.inf else repr(float(value))
-
-
-def _toml_string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
 def _pose_table(name: str, pose: Pose2D) -> list[str]:
-    return ["", f"[{name}]", *(f"{k} = {_toml_float(v)}" for k, v in zip(_POSE_KEYS, pose))]
+    return ["", f"[{name}]", *(f"{k} = {toml_value(float(v))}" for k, v in zip(_POSE_KEYS, pose))]
 
 
 def write_scenario(scenario: Scenario, folder: str | Path, header: str) -> Path:
@@ -177,23 +153,23 @@ def write_scenario(scenario: Scenario, folder: str | Path, header: str) -> Path:
     becomes its first comment lines. Returns the TOML's path; ``read_scenario`` gives ``scenario`` back."""
     folder = Path(folder)
     lines = [f"# {line}" for line in header.splitlines()]
-    lines += [f"name = {_toml_string(scenario.name)}", f"description = {_toml_string(scenario.description)}"]
+    lines += [f"name = {toml_value(str(scenario.name))}", f"description = {toml_value(str(scenario.description))}"]
     if scenario.source:
-        lines.append(f"source = {_toml_string(scenario.source)}")
-    lines.append(f"duration_s = {_toml_float(scenario.duration_s)}")
+        lines.append(f"source = {toml_value(str(scenario.source))}")
+    lines.append(f"duration_s = {toml_value(float(scenario.duration_s))}")
     if scenario.sheet_raised_s:
-        pairs = ", ".join(f"[{_toml_float(a)}, {_toml_float(b)}]" for a, b in scenario.sheet_raised_s)
+        pairs = ", ".join(f"[{toml_value(float(a))}, {toml_value(float(b))}]" for a, b in scenario.sheet_raised_s)
         lines.append(f"sheet_raised_s = [{pairs}]")
     if scenario.leader_path is not None:
         csv_name = scenario.name + PATH_SUFFIX
         scenario.leader_path.write_csv(folder / csv_name)
-        lines.append(f"leader_path = {_toml_string(csv_name)}")
+        lines.append(f"leader_path = {toml_value(str(csv_name))}")
     if scenario.start is not None:
         lines += _pose_table("follower_start", scenario.start)
     if scenario.leader_path is None:
         lines += _pose_table("leader_start", scenario.leader_start)
         for segment in scenario.segments:
-            lines += ["", "[[segment]]", *(f"{k} = {_toml_float(getattr(segment, k))}" for k in _SEGMENT_KEYS)]
+            lines += ["", "[[segment]]", *(f"{k} = {toml_value(float(getattr(segment, k)))}" for k in _SEGMENT_KEYS)]
     path = folder / f"{scenario.name}.toml"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
