@@ -14,6 +14,10 @@ How the three numbers come from known sizes (no floor distance is known, the flo
   along the floor: the truck's circle is round (the toy steers at a fixed lock), and its depth extent
   equals its width only at the right focal length (:func:`fit_focal_on_circle`). The same phone filmed
   every run, so one focal length serves all three clips.
+
+The ball's glow makes it look big, which shrinks every range and so the whole floor; the scale is checked
+against lengths that are not the ball (:class:`KnownLength`: the follower's 17 cm width and 65 mm tyres,
+labelled by hand), and :func:`height_for_lengths` sets the height that makes them true.
 """
 from __future__ import annotations
 
@@ -97,6 +101,7 @@ class RunCalibration:
     ball_start_diameter_px: float
     follower_start_px: tuple[float, float]
     still_until_s: float
+    lengths: tuple["KnownLength", ...] = ()
 
 
 def _pairs(value: Any, what: str) -> np.ndarray:
@@ -123,7 +128,11 @@ def calibration_from_dict(data: dict[str, Any]) -> RunCalibration:
     if not isinstance(alignment, dict):
         raise ValueError(f"alignment: expected a table, got {alignment!r}"[:120])
     still_until_s = float(alignment.get("still_until_s", 1.0))
-    return RunCalibration(name=str(data.get("name", "")), camera=camera, floor_polygon_px=polygon,
+    lengths = data.get("length", [])
+    if not isinstance(lengths, list):
+        raise ValueError("length: expected an array of tables [[length]]")
+    return RunCalibration(lengths=tuple(known_length_from_dict(entry) for entry in lengths),
+                          name=str(data.get("name", "")), camera=camera, floor_polygon_px=polygon,
                           ball_start_px=(float(ball[0]), float(ball[1])),
                           ball_start_diameter_px=float(labels["ball_start_diameter_px"]),
                           follower_start_px=(float(follower[0]), float(follower[1])),
@@ -135,6 +144,85 @@ def load_calibration(path: str | Path) -> RunCalibration:
     from controller.tomlfile import load_toml
 
     return load_toml(path, calibration_from_dict, "overhead calibration")
+
+
+# ---------------------------------------------------------------- lengths that are not the ball
+
+@dataclasses.dataclass(frozen=True)
+class KnownLength:
+    """A length of known size seen across the line of sight, labelled by hand in one video frame.
+
+    ``a_px`` and ``b_px`` are its ends; its middle stands ``z_m`` above the floor. Seen across the line of
+    sight, it spans ``focal_px * length_m / depth`` pixels, so the camera's depth there gives it in metres.
+    """
+
+    what: str
+    video_t_s: float
+    a_px: tuple[float, float]
+    b_px: tuple[float, float]
+    z_m: float
+    length_m: float
+
+
+def known_length_from_dict(entry: Any) -> KnownLength:
+    """One ``[[length]]`` table of a run's calibration file."""
+    if not isinstance(entry, dict):
+        raise ValueError(f"length: expected a table, got {entry!r}"[:120])
+    try:
+        ends = _pairs([entry["a_px"], entry["b_px"]], "length.a_px/b_px")
+        label = KnownLength(what=str(entry["what"]), video_t_s=float(entry["video_t_s"]),
+                            a_px=(float(ends[0, 0]), float(ends[0, 1])), b_px=(float(ends[1, 0]), float(ends[1, 1])),
+                            z_m=float(entry["z_m"]), length_m=float(entry["length_m"]))
+    except KeyError as err:
+        raise ValueError(f"length: missing key {err}") from None
+    if not (0 <= label.z_m < 1 and 0 < label.length_m < 2):
+        raise ValueError(f"length {label.what!r}: z_m or length_m out of range")
+    return label
+
+
+def _depth_m(camera: FloorCamera, pixels: np.ndarray, z_m: np.ndarray) -> np.ndarray:
+    """The camera-frame depth of the points where the rays of ``pixels`` meet the planes ``z_m`` up."""
+    xy = camera.to_floor(pixels, z_m)
+    points = np.column_stack([xy, z_m]) - np.array([0.0, 0.0, camera.height_m])
+    return points @ camera._rotation()[2]
+
+
+def measured_lengths_m(camera: FloorCamera, labels: Sequence[KnownLength]) -> np.ndarray:
+    """The labelled lengths in metres as ``camera`` sees them (pixels times depth over focal length)."""
+    a, b = (np.array([getattr(label, end) for label in labels], float) for end in ("a_px", "b_px"))
+    z = np.array([label.z_m for label in labels], float)
+    return np.hypot(*(a - b).T) * _depth_m(camera, (a + b) / 2, z) / camera.focal_px
+
+
+@dataclasses.dataclass(frozen=True)
+class ScaleCheck:
+    """Known lengths as a camera sees them: the mean of measured over true, its standard error, the spread."""
+
+    ratio: float
+    ratio_sigma: float
+    ratios: tuple[float, ...]
+
+
+def check_scale(camera: FloorCamera, labels: Sequence[KnownLength]) -> ScaleCheck:
+    """How long ``camera`` makes the known lengths, over their true lengths (1 for a true floor scale)."""
+    if not labels:
+        raise ValueError("no known lengths to check the scale with")
+    ratios = measured_lengths_m(camera, labels) / np.array([label.length_m for label in labels])
+    sigma = float(np.std(ratios, ddof=1) / math.sqrt(len(ratios))) if len(ratios) > 1 else math.nan
+    return ScaleCheck(float(np.mean(ratios)), sigma, tuple(float(r) for r in ratios))
+
+
+def height_for_lengths(camera: FloorCamera, labels: Sequence[KnownLength]) -> float:
+    """The camera height (focal length and pitch kept) at which the known lengths come out true on average.
+
+    With the rays fixed, every depth to a plane z up scales as (height - z): least squares in the height.
+    A ball that looks uniformly big shrinks every range by one factor, which moves the fitted height but
+    not the pitch, so the pitch from the ball sightings stands.
+    """
+    z = np.array([label.z_m for label in labels], float)
+    true = np.array([label.length_m for label in labels], float)
+    per_m = measured_lengths_m(camera, labels) / (camera.height_m - z)  # measured = per_m (height - z)
+    return float(np.sum(per_m * (true + per_m * z)) / np.sum(per_m ** 2))
 
 
 # ---------------------------------------------------------------- calibration fits

@@ -1,7 +1,9 @@
 """calibration/overhead.py: the floor camera's round trip, the ball-based fit, the circle fit, the motion start."""
 from __future__ import annotations
 
+import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,6 +11,8 @@ import pytest
 from calibration import overhead as ov
 
 CAMERA = ov.FloorCamera(focal_px=1100.0, height_m=0.32, pitch_deg=6.0)
+
+OVERHEAD_DATA = Path(__file__).resolve().parents[1] / "data" / "overhead"
 
 
 def _floor_grid() -> np.ndarray:
@@ -128,3 +132,45 @@ def test_path_error_undoes_a_rigid_move_and_measures_the_rest():
     assert err.rotation_deg == pytest.approx(35.0, abs=1e-6)
     assert err.anchor_rms_m < 1e-9
     assert err.rms_m == pytest.approx(0.05, abs=1e-6) and err.max_m == pytest.approx(0.05, abs=1e-6)
+
+
+def test_a_length_across_the_line_of_sight_is_pixels_times_depth_over_focal():
+    """Level camera 0.5 m up: a 10 cm segment on the floor 2 m ahead spans 1000 * 0.1 / 2 = 50 px."""
+    camera = ov.FloorCamera(focal_px=1000.0, height_m=0.5, pitch_deg=0.0)
+    ends = camera.project(np.array([[-0.05, 2.0, 0.0], [0.05, 2.0, 0.0]]))
+    assert ends[1, 0] - ends[0, 0] == pytest.approx(50.0)
+    label = ov.KnownLength("segment", 0.0, tuple(ends[0]), tuple(ends[1]), 0.0, 0.1)
+    assert ov.measured_lengths_m(camera, [label])[0] == pytest.approx(0.1)
+
+
+def test_height_for_lengths_recovers_the_true_height_from_a_wrong_one():
+    truth = ov.FloorCamera(focal_px=1030.0, height_m=0.85, pitch_deg=21.0)
+    labels = []
+    for x_m, y_m, z_m in [(0.3, 0.9, 0.03), (-0.4, 1.8, 0.03), (0.8, 2.6, 0.1)]:
+        ends = truth.project(np.array([[x_m - 0.085, y_m, z_m], [x_m + 0.085, y_m, z_m]]))
+        labels.append(ov.KnownLength("width", 0.0, tuple(ends[0]), tuple(ends[1]), z_m, 0.17))
+    wrong = ov.FloorCamera(focal_px=1030.0, height_m=0.65, pitch_deg=21.0)
+    assert ov.check_scale(wrong, labels).ratio == pytest.approx((0.65 - 0.05) / (0.85 - 0.05), rel=0.05)
+    assert ov.height_for_lengths(wrong, labels) == pytest.approx(0.85, abs=1e-6)
+
+
+@pytest.mark.parametrize("run", ["leftTurnKalman", "sporadicObscurationNoKalman", "30sCircle"])
+def test_shipped_calibrations_give_the_follower_its_true_size(run):
+    """The independent scale check: hand-labelled tyres and widths (not the ball) come out true within 8 %.
+
+    At the heights the ball's sizes alone gave (0.666, 0.560, 0.770 m) they came out 0.76, 0.82, 0.76.
+    """
+    calibration = ov.load_calibration(OVERHEAD_DATA / f"{run}.toml")
+    check = ov.check_scale(calibration.camera, calibration.lengths)
+    assert check.ratio == pytest.approx(1.0, abs=0.08)
+    ball_only = dataclasses.replace(calibration.camera, height_m={"leftTurnKalman": 0.6657, "30sCircle": 0.7701,
+                                                                  "sporadicObscurationNoKalman": 0.56}[run])
+    assert ov.check_scale(ball_only, calibration.lengths).ratio < 0.85
+
+
+def test_a_broken_length_label_is_one_line(tmp_path):
+    path = tmp_path / "bad.toml"
+    text = (OVERHEAD_DATA / "leftTurnKalman.toml").read_text(encoding="utf-8")
+    path.write_text(text.replace("length_m = 0.17", "length_m = -1"), encoding="utf-8")
+    with pytest.raises(ValueError, match="out of range"):
+        ov.load_calibration(path)
