@@ -213,16 +213,16 @@ def check_scale(camera: FloorCamera, labels: Sequence[KnownLength]) -> ScaleChec
 
 
 def height_for_lengths(camera: FloorCamera, labels: Sequence[KnownLength]) -> float:
-    """The camera height (focal length and pitch kept) at which the known lengths come out true on average.
+    """The camera height (focal length and pitch kept) at which the known lengths' mean ratio to the truth is 1.
 
-    With the rays fixed, every depth to a plane z up scales as (height - z): least squares in the height.
-    A ball that looks uniformly big shrinks every range by one factor, which moves the fitted height but
-    not the pitch, so the pitch from the ball sightings stands.
+    With the rays fixed, every depth to a plane z up scales as (height - z), so each ratio is q (height - z)
+    and the mean is linear in the height. A ball that looks uniformly big shrinks every range by one factor,
+    which moves the fitted height but not the pitch, so the pitch from the ball sightings stands.
     """
     z = np.array([label.z_m for label in labels], float)
     true = np.array([label.length_m for label in labels], float)
-    per_m = measured_lengths_m(camera, labels) / (camera.height_m - z)  # measured = per_m (height - z)
-    return float(np.sum(per_m * (true + per_m * z)) / np.sum(per_m ** 2))
+    q = measured_lengths_m(camera, labels) / true / (camera.height_m - z)
+    return float((len(q) + np.sum(q * z)) / np.sum(q))
 
 
 # ---------------------------------------------------------------- calibration fits

@@ -158,7 +158,7 @@ def test_height_for_lengths_recovers_the_true_height_from_a_wrong_one():
 def test_shipped_calibrations_give_the_follower_its_true_size(run):
     """The independent scale check: hand-labelled tyres and widths (not the ball) come out true within 8 %.
 
-    At the heights the ball's sizes alone gave (0.666, 0.560, 0.770 m) they came out 0.76, 0.82, 0.76.
+    At the heights the ball's sizes alone gave (0.666, 0.560, 0.770 m) they came out 0.71, 0.82, 0.73.
     """
     calibration = ov.load_calibration(OVERHEAD_DATA / f"{run}.toml")
     check = ov.check_scale(calibration.camera, calibration.lengths)
