@@ -7,7 +7,9 @@ loop in each scenario of ``twin list`` (seed 0, the ``paper`` preset), from the 
 
 - the image mean (8-bit, median over frames) and the saturated share (pixels whose every
   channel is >= 230, Section V's window);
-- the ball's median RGB inside the mask of Eq. 11 (frames with at least ``MIN_BALL_PX``);
+- the ball's median RGB inside the mask of Eq. 11 (frames with at least ``MIN_BALL_PX``), and the
+  slope of the ball's green against the frame mean over those frames (what the exposure does:
+  about 0 when it stays put, about -ball/mean when it holds the frame mean);
 - the peak score p_p (Eq. 10) and the mask's area A_L (Eq. 12) by range: the twin's true
   range (``true_range_m``), else the run's own Eq. 14 range (``range_m``; the 2019 car's agrees
   with the overhead video within +1.2 cm on ``leftTurnKalman``);
@@ -54,6 +56,8 @@ class FrameStats:
     image_mean: float
     saturated_pct: float
     ball_rgb: tuple[float, float, float]
+    ball_green_slope: float
+    """Least-squares slope of the ball's median green against the frame mean (levels per level)."""
     peak_by_range: tuple[float, ...]
     """Median p_p per ``RANGE_BINS_M`` bin (NaN where the bin is empty)."""
     area_px_by_range: tuple[float, ...]
@@ -76,12 +80,13 @@ def frame_stats(name: str, frames: np.ndarray, t_s: np.ndarray, range_m: np.ndar
     """The statistics of (N, H, W, 3) uint8 ``frames`` at times ``t_s``; ``range_m`` per frame (NaN: unknown)."""
     means = frames.mean(axis=(1, 2, 3))
     saturated = (frames.min(axis=3) >= SATURATED_LEVEL).mean(axis=(1, 2))
-    balls, peaks, areas, ranges, ratios = [], [], [], [], []
-    for frame, r in zip(frames, range_m):
+    balls, ball_means, peaks, areas, ranges, ratios = [], [], [], [], [], []
+    for frame, mean, r in zip(frames, means, range_m):
         found = detect(frame, DETECTOR, with_mask=True)
         if not found.visible or found.area_px < MIN_BALL_PX:
             continue
         balls.append(np.median(frame[found.mask], axis=0))
+        ball_means.append(mean)
         peaks.append(found.peak_score)
         paper = detect(frame, AREA_DETECTOR)
         areas.append(paper.area_px)
@@ -93,9 +98,11 @@ def frame_stats(name: str, frames: np.ndarray, t_s: np.ndarray, range_m: np.ndar
     ncc = track.pair_ncc[1:]
     ncc = ncc[np.isfinite(ncc)]
     ball = np.median(balls, axis=0) if balls else np.full(3, np.nan)
+    spread = len(set(ball_means)) >= 2
+    slope = float(np.polyfit(ball_means, np.asarray(balls)[:, 1], 1)[0]) if spread else float("nan")
     return FrameStats(
         name, len(frames), float(np.median(means)), 100.0 * float(np.median(saturated)),
-        (float(ball[0]), float(ball[1]), float(ball[2])),
+        (float(ball[0]), float(ball[1]), float(ball[2])), slope,
         _median_by_bin(ranges_m, np.asarray(peaks)), _median_by_bin(ranges_m, np.asarray(areas, float)),
         float(np.median(ratios)) if ratios else float("nan"),
         float(np.median(ncc)) if ncc.size else float("nan"),
@@ -138,6 +145,7 @@ def table(columns: Sequence[FrameStats]) -> str:
         ("image mean (8-bit, median)", lambda s: _cell(s.image_mean)),
         (f"saturated share (all >= {SATURATED_LEVEL}, %)", lambda s: _cell(s.saturated_pct, 2)),
         ("ball median RGB (mask)", lambda s: " ".join(_cell(c, 0) for c in s.ball_rgb)),
+        ("ball green vs frame mean, slope", lambda s: _cell(s.ball_green_slope, 2)),
     ]
     rows += [(f"peak score p_p, {b}", lambda s, i=i: _cell(s.peak_by_range[i], 2)) for i, b in enumerate(bins)]
     rows += [(f"paper mask area A_L (px), {b}", lambda s, i=i: _cell(s.area_px_by_range[i], 0))

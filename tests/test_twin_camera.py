@@ -132,7 +132,9 @@ def window_alpha(physics):
     rgba[:] = saved
 
 
-def test_window_saturates_and_pulls_the_exposure_down(physics, camera, window_alpha):
+def test_in_the_recorded_runs_light_the_window_leaves_the_ball_as_it_was(physics, camera, window_alpha):
+    """The real leftTurnKalman ball: green 154 with the window in view, 152 without (the car's mask, >= 20 px):
+    the room metered below the exposure's target at the camera's longest exposure, so it stayed there."""
     facing_window = Pose2D(0, 0.6, 0)
     window_alpha(0.0)
     without = _look(physics, camera, facing_window, 0.8, frames=3)
@@ -141,24 +143,64 @@ def test_window_saturates_and_pulls_the_exposure_down(physics, camera, window_al
     with_window = _look(physics, camera, facing_window, 0.8, frames=3)
     assert (without.min(axis=2) >= 230).mean() < 0.005
     assert 0.02 <= (with_window.min(axis=2) >= 230).mean() <= 0.06  # recorded: 2-6 %
-    assert camera.exposure.gain < 0.95 * gain_without  # Section V: the exposure drops
-    ratio = camera.exposure.gain / gain_without
+    assert gain_without == camera.exposure.gain == camera.config.exposure.max_gain
     score = detect(with_window, PAPER).peak_score / detect(without, PAPER).peak_score
-    assert score == pytest.approx(ratio, rel=0.1)  # the ball dims linearly with the exposure
+    assert score == pytest.approx(1.0, abs=0.03)
 
 
-def test_exposure_follows_with_a_lag(physics, camera, window_alpha):
-    window_alpha(0.0)
-    _look(physics, camera, Pose2D(0, 0.6, 0), 0.8, frames=3)
-    gain_before = camera.exposure.gain
-    window_alpha(1.0)  # the window comes into view: the next frames darken gradually
-    gains = []
-    for _ in range(12):
-        camera.capture(physics.data.ptr, 0.1)
-        gains.append(camera.exposure.gain)
-    assert gains[0] < gain_before
-    assert gains[0] - gains[-1] > 0.3 * (gain_before - gains[-1])  # not settled after one frame
+def _sunny_day(physics: TwinPhysics, light_level: float) -> None:
+    """Scale the lights of ``physics``'s own model by ``light_level`` (``twin.look``): the sun comes out."""
+    from twin.look import LookConfig, apply_look
+    apply_look(physics.model.ptr, LookConfig(light_level=light_level))
+
+
+def test_light_above_the_cameras_reach_sets_the_exposure_as_section_v_says():
+    """Facing away from the window, the ball 0.8 m ahead. Dimmer than the recorded room (0.6) the camera is at
+    its longest exposure and the room renders 0.6 as bright; brighter (1.3 -> 1.4) it shortens the exposure
+    as 1.3 / 1.4 = 0.929 and holds the frame's brightness. (From about 1.5 on, MuJoCo clips lit white
+    surfaces to pure white, which the camera takes for the window.)"""
+    gains, means = {}, {}
+    for light_level in (0.6, 1.0, 1.3, 1.4):
+        physics = TwinPhysics.from_world(own_model=True)
+        _sunny_day(physics, light_level)
+        cam = OnboardCamera(physics.model.ptr, CameraConfig(), np.random.default_rng(0))
+        try:
+            frame = _look(physics, cam, Pose2D(0, 0, 180), 0.8, frames=3)
+        finally:
+            cam.close()
+        gains[light_level], means[light_level] = cam.exposure.gain, frame.mean()
+    max_gain = CameraConfig().exposure.max_gain
+    assert gains[0.6] == gains[1.0] == max_gain
+    assert means[0.6] / means[1.0] == pytest.approx(0.6, abs=0.03)
+    assert gains[1.3] < max_gain
+    assert gains[1.4] / gains[1.3] == pytest.approx(1.3 / 1.4, abs=0.01)
+    assert means[1.4] == pytest.approx(means[1.3], rel=0.02)
+
+
+def test_when_the_sun_comes_out_the_exposure_follows_with_a_lag_and_the_ball_with_it():
+    """Section V: the ball's pixels fall and rise linearly with the exposure. The room's light goes 1.0 -> 1.4
+    between two frames: the first frame after is brighter, then the exposure shortens over about a
+    second, and the ball's peak score (Eq. 10, linear in the levels) falls with it."""
+    physics = TwinPhysics.from_world(own_model=True)
+    cam = OnboardCamera(physics.model.ptr, CameraConfig(), np.random.default_rng(0))
+    try:
+        before = _look(physics, cam, Pose2D(0, 0, 180), 0.8, frames=3)
+        gain_before = cam.exposure.gain
+        _sunny_day(physics, 1.4)
+        gains, scores = [gain_before], []
+        for _ in range(12):
+            scores.append(detect(cam.capture(physics.data.ptr, 0.1), PAPER).peak_score)
+            gains.append(cam.exposure.gain)
+    finally:
+        cam.close()
+    assert gain_before == cam.config.exposure.max_gain
+    assert scores[0] / detect(before, PAPER).peak_score > 1.2  # lit 1.4 x (the felt's emission does not scale)
+    assert gains[1] < gain_before
+    assert gains[1] - gains[-1] > 0.3 * (gain_before - gains[-1])  # not settled after one frame
     assert abs(gains[-1] - gains[-2]) < 0.01 * gains[-1]          # settled after about a second
+    assert gains[-1] < 0.95 * gain_before
+    # gains[k] exposed frame k: the ball dims by the exposure's 8.5 % (about 1.5 % of sensor noise on the peak)
+    assert scores[-1] / scores[0] == pytest.approx(gains[-2] / gains[0], abs=0.03)
 
 
 def test_no_gl_backend_names_the_packages():

@@ -11,6 +11,7 @@ from controller.params import preset
 from controller.perception import detect
 from twin.camera import CameraConfig, OnboardCamera
 from twin.physics import Pose2D, TwinPhysics
+from twin.scenarios import SCENARIOS
 
 PAPER = preset("paper")
 POSES = [Pose2D(x, y, heading) for x, y in ((0.0, 0.0), (-1.5, 1.0), (1.0, 1.0)) for heading in (0, 90, 180, 270)]
@@ -59,6 +60,53 @@ def test_the_ball_has_the_recorded_colour(renders):
     """The real ball's mask: median RGB (120-150, 145-175, 11-16)."""
     rgb = np.median([np.median(f[detect(f, PAPER, with_mask=True).mask], axis=0) for _, _, f in renders], axis=0)
     assert 120 <= rgb[0] <= 150 and 145 <= rgb[1] <= 175 and 11 <= rgb[2] <= 16, rgb
+
+
+REAL_BALL_GREEN_SLOPE = 0.120
+"""leftTurnKalman's ball green against its frame mean (``test_the_real_cameras_exposure_stayed_put``)."""
+SLOPE_TOLERANCE = 0.2
+"""Levels per level: 15 levels (10 %) of ball green over the real run's frame means 50-128; an exposure
+holding the frame mean would give about -152 / 90 = -1.7."""
+
+
+def test_the_real_cameras_exposure_stayed_put_as_the_window_came_and_went(real_runs):
+    """leftTurnKalman, the car's own mask (>= 20 px: 67 frames): the frame mean runs from 50 to 128 as the
+    window comes into view and goes, while the ball's median green keeps 152 (slope +0.12 levels per level,
+    95 % bootstrap interval 0.07-0.18; its 5th to 95th percentile within 13 %)."""
+    from controller.runlog import load_run
+
+    run = load_run(real_runs / "leftTurnKalman")
+    frames, masks = np.asarray(run.camera), np.asarray(run.mask)
+    keep = masks.sum(axis=(1, 2)) >= 20
+    means = frames[keep].reshape(int(keep.sum()), -1).mean(axis=1)
+    greens = np.array([np.median(f[m][:, 1]) for f, m in zip(frames[keep], masks[keep])])
+    assert len(means) == 67 and means.min() < 51 and means.max() > 128
+    assert np.polyfit(means, greens, 1)[0] == pytest.approx(REAL_BALL_GREEN_SLOPE, abs=0.001)
+    assert np.median(greens) == 152.5 and np.percentile(greens, 95) / np.percentile(greens, 5) < 1.14
+
+
+def test_the_twins_ball_keeps_its_brightness_as_the_frame_mean_swings(renders):
+    """The 36 views of ``renders`` (frame means 88-124, the window in six): the twin's slope within
+    ``SLOPE_TOLERANCE`` of the real run's (the exposure that held the metered light without a ceiling: -0.60)."""
+    frames = np.stack([frame for _, _, frame in renders])
+    stats = frame_stats("twin", frames, np.arange(len(frames)) * 0.1, np.array([r for _, r, _ in renders]))
+    assert stats.ball_green_slope == pytest.approx(REAL_BALL_GREEN_SLOPE, abs=SLOPE_TOLERANCE)
+    assert np.ptp(frames.mean(axis=(1, 2, 3))) > 30  # the scenes differ; the exposure does not undo it
+
+
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
+def test_the_ball_has_the_recorded_colour_in_every_scenario(scenario, tmp_path):
+    """The first 3 s of each scenario's closed loop (the window in view in most): the ball's median RGB in
+    the real (120-150, 145-175, 11-16), the frame mean within the real runs' 50-126 (5th-95th percentile)."""
+    from calibration.domain_gap import run_stats
+    from twin.run import RunConfig, run
+    from twin.scenarios import get_scenario
+
+    run(RunConfig(get_scenario(scenario), PAPER, seed=0, duration_s=3.0, save_frames=True), tmp_path)
+    stats = run_stats(tmp_path)
+    r, g, b = stats.ball_rgb
+    assert 120 <= r <= 150 and 145 <= g <= 175 and 11 <= b <= 16, stats.ball_rgb
+    assert 50 <= stats.image_mean <= 126
 
 
 def test_the_room_lights_that_shade_point_straight_down(physics):
@@ -111,13 +159,14 @@ def test_domain_gap_statistics_of_frames_worked_by_hand():
     assert stats.image_mean == pytest.approx(frame.sum() / frame.size)
     assert stats.saturated_pct == pytest.approx(100 * 100 / 4800)
     assert stats.ball_rgb == (255.0, 255.0, 0.0)
+    assert math.isnan(stats.ball_green_slope)  # every frame alike: no slope
     bin_07 = 1  # 0.55-0.75 m
     assert stats.peak_by_range[bin_07] == pytest.approx(1.0)
     assert stats.area_px_by_range[bin_07] == 16 and math.isnan(stats.area_px_by_range[0])
     assert stats.paper_range_ratio == pytest.approx(0.59 / math.sqrt(100 * 16 / 4800) / 0.7)
     assert stats.odometry_ncc == pytest.approx(1.0) and stats.odometry_confident_pct == 100.0
     text = table([stats])
-    assert "| ball median RGB (mask) | 255 255 0 |" in text and "| peak score p_p, 0.3-0.55 m | - |" in text
+    assert "| ball median RGB (mask) | 255 255 0 |" in text and "| ball green vs frame mean, slope | - |" in text and "| peak score p_p, 0.3-0.55 m | - |" in text
 
 
 def test_domain_gap_refuses_a_bad_run_folder_in_one_line(tmp_path, capsys):
@@ -141,3 +190,4 @@ def test_domain_gap_of_a_recorded_run_is_the_cars_ball(real_runs):
     assert 120 <= r <= 150 and 145 <= g <= 175 and 11 <= b <= 16
     assert 88 <= stats.image_mean <= 118
     assert 1.15 <= stats.paper_range_ratio <= 1.20
+    assert stats.ball_green_slope == pytest.approx(0.114, abs=0.001)  # the car's own mask: 0.120

@@ -1,16 +1,20 @@
 """The onboard camera: frames at the camera's rate, with jitter, auto-exposure and noise.
 
 The Pi camera ran at 5-15 Hz (Section V) with a frame interval that wandered by about
-20 ms (the recorded runs). Its automatic exposure rescales the whole image when a
-window, more than ten times brighter than the room, comes into view (Section V,
-Dynamic Lighting): the ball's pixels then fall and rise linearly with the exposure,
-which is what stresses the colour threshold of Eq. 10.
+20 ms (the recorded runs). Its automatic exposure lowers the exposure when the image gets
+brighter than its target (Section V, Dynamic Lighting: a window, more than ten times
+brighter than the room, or sunshine): the ball's pixels then fall and rise linearly with
+the exposure, which is what stresses the colour threshold of Eq. 10. It cannot raise the
+exposure beyond its longest shutter and largest analog gain (``max_gain``), and in the
+recorded runs' room it sat there: the ball kept its brightness (green 152 +- 7) while the
+frames' metered light varied fivefold with the window in and out of view.
 
 ``OnboardCamera.capture`` renders the MJCF camera ``follower/onboard`` offscreen
 (``mujoco.Renderer``), turns the render into relative radiance (the emissive window,
 which renders as pure white, gets ``window_radiance`` times a full-scale render),
 applies the exposure gain, adds sensor noise and clips to 8 bits. ``AutoExposure``
-meters each frame in linear light and sets the gain of the next, with a first-order lag.
+meters each frame in linear light (the Pi camera's default ``average`` metering) and sets
+the gain of the next, with a first-order lag, within ``min_gain`` and ``max_gain``.
 """
 from __future__ import annotations
 
@@ -36,14 +40,25 @@ _WHITE = (255, 255, 255)
 class ExposureConfig:
     """The camera's automatic exposure (Section V, Dynamic Lighting)."""
 
-    target_mean: float = 118.0
-    """8-bit mean the exposure aims at when the frame holds no window (real frames: 88-118)."""
+    target_mean: float = 140.0
+    """The metered light (a frame's linear-light mean, as an 8-bit level) the exposure holds when it can.
+    The recorded ball dimmed only in frames metering above about this (the knee that fits them best)."""
     timeconst_s: float = 0.3
     """How fast the exposure follows a change of scene brightness."""
     window_radiance: float = 12.0
     """The window's radiance relative to a full-scale room render (Section V: > 10x the room)."""
-    gain_range: tuple[float, float] = (0.1, 8.0)
-    """Limits of the exposure gain."""
+    min_gain: float = 0.1
+    """The shortest exposure, as a gain on a full-scale room render."""
+    max_gain: float = 1.08
+    """The longest exposure (the shutter at the frame period times the largest analog gain), as a gain
+    on a full-scale room render: the recorded runs' room metered below the target at it, so the
+    exposure stayed there; fitted so the ball's colour and the frame mean land in the real ranges."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.min_gain <= self.max_gain:
+            raise ValueError(f"exposure gains: need 0 < min_gain <= max_gain, got {self.min_gain!r}, {self.max_gain!r}")
+        if not 0.0 < self.target_mean < 255.0 or self.timeconst_s <= 0.0 or self.window_radiance < 1.0:
+            raise ValueError("exposure: target_mean must be in (0, 255), timeconst_s > 0, window_radiance >= 1")
 
 
 @dataclass(frozen=True)
@@ -110,7 +125,9 @@ class AutoExposure:
     """A gain on radiance, steered so that the linear-light mean of the frames meets the target.
 
     Like the Pi camera's, it meters each delivered (clipped, 8-bit) frame and sets the
-    exposure of the next one, so a saturated window pulls the rest of the image down.
+    exposure of the next one, so a saturated window pulls the rest of the image down once
+    the frame meters above the target; below it the gain rises only up to ``max_gain``,
+    where a dim scene stays dim and the ball keeps its brightness.
     """
 
     def __init__(self, config: ExposureConfig) -> None:
@@ -138,8 +155,7 @@ class AutoExposure:
         self._set(self.gain * self._correction(frame) ** fraction)
 
     def _set(self, gain: float) -> None:
-        low, high = self.config.gain_range
-        self.gain = min(max(gain, low), high)
+        self.gain = min(max(gain, self.config.min_gain), self.config.max_gain)
 
 
 class NoiseSource:
