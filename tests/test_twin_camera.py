@@ -1,6 +1,7 @@
 """twin/camera.py: frame timing, the 50 degree view of Eq. 13, exposure, and frames like the recorded ones."""
 import math
 import os
+import re
 import subprocess
 import sys
 
@@ -201,6 +202,19 @@ def test_when_the_sun_comes_out_the_exposure_follows_with_a_lag_and_the_ball_wit
     assert gains[-1] < 0.95 * gain_before
     # gains[k] exposed frame k: the ball dims by the exposure's 8.5 % (about 1.5 % of sensor noise on the peak)
     assert scores[-1] / scores[0] == pytest.approx(gains[-2] / gains[0], abs=0.03)
+
+
+@pytest.mark.parametrize("axis, value, message", [
+    ("exposure.max_gain", -1.0, "exposure.min_gain, exposure.max_gain: need 0 < min_gain <= max_gain"),
+    ("exposure.min_gain", 2.0, "exposure.min_gain, exposure.max_gain: need 0 < min_gain <= max_gain"),
+    ("exposure.target_mean", 300.0, "exposure.target_mean: must be in (0, 255), got 300.0"),
+    ("exposure.timeconst_s", float("nan"), "exposure.timeconst_s: must be > 0, got nan"),
+    ("exposure.window_radiance", 0.5, "exposure.window_radiance: must be >= 1, got 0.5"),
+])
+def test_bad_exposure_values_are_named(axis, value, message):
+    from twin.axes import run_config
+    with pytest.raises(ValueError, match=re.escape(message)):
+        run_config({"scenario": "straight", axis: value})
 
 
 def test_no_gl_backend_names_the_packages():

@@ -42,7 +42,8 @@ class ExposureConfig:
 
     target_mean: float = 140.0
     """The metered light (a frame's linear-light mean, as an 8-bit level) the exposure holds when it can.
-    The recorded ball dimmed only in frames metering above about this (the knee that fits them best)."""
+    The recorded ball dimmed only in frames metering above about this (a knee at 135-140 fits the runs'
+    frames best: 7.5 levels rms of ball green, 8.2 with none)."""
     timeconst_s: float = 0.3
     """How fast the exposure follows a change of scene brightness."""
     window_radiance: float = 12.0
@@ -52,13 +53,19 @@ class ExposureConfig:
     max_gain: float = 1.08
     """The longest exposure (the shutter at the frame period times the largest analog gain), as a gain
     on a full-scale room render: the recorded runs' room metered below the target at it, so the
-    exposure stayed there; fitted so the ball's colour and the frame mean land in the real ranges."""
+    exposure stayed there. Fitted on the twin's closed loop: 1.08 puts the ball's median green at 160 in
+    every scenario (the real ball: 145-175) and the frame means at 88-108 (real 88-118)."""
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.min_gain <= self.max_gain:
-            raise ValueError(f"exposure gains: need 0 < min_gain <= max_gain, got {self.min_gain!r}, {self.max_gain!r}")
-        if not 0.0 < self.target_mean < 255.0 or self.timeconst_s <= 0.0 or self.window_radiance < 1.0:
-            raise ValueError("exposure: target_mean must be in (0, 255), timeconst_s > 0, window_radiance >= 1")
+        if not 0.0 < self.min_gain <= self.max_gain < math.inf:
+            raise ValueError(f"exposure.min_gain, exposure.max_gain: need 0 < min_gain <= max_gain, "
+                             f"got {self.min_gain!r} and {self.max_gain!r}")
+        if not 0.0 < self.target_mean < 255.0:
+            raise ValueError(f"exposure.target_mean: must be in (0, 255), got {self.target_mean!r}")
+        if not 0.0 < self.timeconst_s < math.inf:
+            raise ValueError(f"exposure.timeconst_s: must be > 0, got {self.timeconst_s!r}")
+        if not 1.0 <= self.window_radiance < math.inf:
+            raise ValueError(f"exposure.window_radiance: must be >= 1, got {self.window_radiance!r}")
 
 
 @dataclass(frozen=True)
