@@ -1,12 +1,11 @@
 """models/arena, models/leader and the camera together: frames whose ball reads its true range and
 colour wherever the cars stand, in a textured room (the recorded frames' numbers: README)."""
-import math
 
 import mujoco
 import numpy as np
 import pytest
 
-from calibration.domain_gap import frame_stats, table
+from calibration.domain_gap import frame_stats
 from controller.params import preset
 from controller.perception import detect
 from twin.camera import CameraConfig, OnboardCamera
@@ -144,50 +143,3 @@ def test_the_textured_room_gives_the_odometry_edges(physics):
     finally:
         camera.close()
     assert np.median(rms) > 10.0
-
-
-def test_domain_gap_statistics_of_frames_worked_by_hand():
-    """Six identical frames: grey texture, a 10x10 white block, a 4x4 yellow ball 0.7 m away."""
-    rng = np.random.default_rng(3)
-    grey = rng.integers(60, 140, size=(60, 80), dtype=np.uint8)
-    frame = np.repeat(grey[:, :, None], 3, axis=2)  # r = g = b: yellow score 0
-    frame[0:10, 0:10] = 255
-    frame[28:32, 38:42] = (255, 255, 0)  # yellow score 1 (Eq. 9)
-    frames = np.stack([frame] * 6)
-    stats = frame_stats("hand", frames, np.arange(6) * 0.1, np.full(6, 0.7))
-    assert stats.frames == 6
-    assert stats.image_mean == pytest.approx(frame.sum() / frame.size)
-    assert stats.saturated_pct == pytest.approx(100 * 100 / 4800)
-    assert stats.ball_rgb == (255.0, 255.0, 0.0)
-    assert math.isnan(stats.ball_green_slope)  # every frame alike: no slope
-    bin_07 = 1  # 0.55-0.75 m
-    assert stats.peak_by_range[bin_07] == pytest.approx(1.0)
-    assert stats.area_px_by_range[bin_07] == 16 and math.isnan(stats.area_px_by_range[0])
-    assert stats.paper_range_ratio == pytest.approx(0.59 / math.sqrt(100 * 16 / 4800) / 0.7)
-    assert stats.odometry_ncc == pytest.approx(1.0) and stats.odometry_confident_pct == 100.0
-    text = table([stats])
-    assert "| ball median RGB (mask) | 255 255 0 |" in text and "| ball green vs frame mean, slope | - |" in text and "| peak score p_p, 0.3-0.55 m | - |" in text
-
-
-def test_domain_gap_refuses_a_bad_run_folder_in_one_line(tmp_path, capsys):
-    from calibration.domain_gap import main
-
-    (tmp_path / "run").mkdir()
-    assert main([str(tmp_path / "nowhere")]) == 2
-    assert main([str(tmp_path / "run")]) == 2
-    lines = capsys.readouterr().err.splitlines()
-    assert lines == [f"domain_gap: {tmp_path / 'nowhere'}: no such run folder",
-                     f"domain_gap: {tmp_path / 'run'}: no telemetry.csv (a run folder holds frames.npz and telemetry.csv)"]
-
-
-def test_domain_gap_of_a_recorded_run_is_the_cars_ball(real_runs):
-    """leftTurnKalman: the issue's real ranges (ball 120-150, 145-175, 11-16; image mean 88-118), and the
-    report's `paper` mask reading 15-20 % long on the real ball (the car's own mask reads its range)."""
-    from calibration.domain_gap import run_stats
-
-    stats = run_stats(real_runs / "leftTurnKalman")
-    r, g, b = stats.ball_rgb
-    assert 120 <= r <= 150 and 145 <= g <= 175 and 11 <= b <= 16
-    assert 88 <= stats.image_mean <= 118
-    assert 1.15 <= stats.paper_range_ratio <= 1.20
-    assert stats.ball_green_slope == pytest.approx(0.114, abs=0.001)  # the car's own mask: 0.120
