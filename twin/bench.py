@@ -55,7 +55,7 @@ def _best_s(action: Callable[[], object], repeats: int = REPEATS) -> float:
 def _circling(physics: TwinPhysics) -> TwinPhysics:
     """The follower on open-loop duties 0.4 / 1.0: a 0.65 m circle clear of the room on the model
     fitted to the 2019 runs (its grip tows the inner side, so 0.6 / 1.0 now curves too wide and runs
-    into the east wall); a car pressed against a wall costs the solver more and would measure the wall."""
+    into the north wall); a car pressed against a wall costs the solver more and would measure the wall."""
     physics.reset()
     physics.place_follower(Pose2D(0.0, -1.0, 0.0))
     physics.set_duties(0.4, 1.0)
