@@ -14,10 +14,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from twin.bench_table import table_head, table_row
-from twin.results import CSV_NAME, read_results, reproducible
-from twin.sweep import run_sweep
-from twin.sweep_spec import load_spec
+from twin.gl import choose_backend
+
+choose_backend()  # a program: the OpenGL backend before MuJoCo loads (the Ray workers inherit MUJOCO_GL)
+
+from twin.bench_table import table_head, table_row  # noqa: E402
+from twin.results import CSV_NAME, read_results, reproducible  # noqa: E402
+from twin.sweep import run_sweep  # noqa: E402
+from twin.sweep_spec import load_spec  # noqa: E402
 
 CELLS = 40
 REPEATS = 2
