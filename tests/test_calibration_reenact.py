@@ -64,8 +64,8 @@ def test_the_2019_left_turn_re_enacted_from_its_log(real_runs, tmp_path, capsys)
     summary = json.loads((out / "reenact.json").read_text())
     assert summary["leader_path"] == "log" and summary["sheet_raised_s"] == []  # the truck left the view: no sheet
     assert summary["frames"] == 91 and summary["real_blind_spans"][0][0] == 4.33
-    # measured 2026-12-15 (the model fitted to the runs, the textured room): 97.8 % agreement;
-    # the twin goes blind at 4.49 s for 2.11 s (real 4.33 s for 2.38 s)
+    # measured 2026-12-15 (the model fitted to the runs, the textured room, the exposure's ceiling): 96.7 %;
+    # the twin goes blind at 4.58 s for 2.02 s (real 4.33 s for 2.38 s)
     assert summary["visibility_agreement"] >= 0.95
     assert len(summary["twin_blind_spans"]) == 1  # and finds it again
     assert abs(summary["first_blind_start_difference_s"]) <= 0.5 and abs(summary["first_blind_length_difference_s"]) <= 0.5
