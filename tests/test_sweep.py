@@ -198,3 +198,18 @@ def head():
             pass
         _kill_group(proc)
         proc.wait(timeout=15)
+
+
+def test_a_worker_chooses_its_opengl_backend_before_anything_loads_mujoco():
+    """Ray imports the actor's module on the worker before the actor starts; MuJoCo reads MUJOCO_GL once,
+    at its import, so that module must not load it (on a machine whose environment has no MUJOCO_GL)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    code = ("import sys, twin.sweep_worker as w; loaded = 'mujoco' in sys.modules; "
+            "w.CellRunner('runs', False); import os; print(loaded, os.environ.get('MUJOCO_GL'))")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    loaded, backend = out.split()
+    assert loaded == "False" and backend in ("egl", "osmesa", "disable")

@@ -3,7 +3,7 @@
 ``ray.init()`` starts a local cluster with one worker per core (``workers`` caps it);
 ``address="auto"`` or ``"HOST:PORT"`` joins a running cluster (``ray start --head`` on one machine,
 ``ray start --address HEAD:PORT`` on the others), every machine with this package installed.
-One ``CellRunner`` actor per worker imports MuJoCo, picks the OpenGL backend and keeps its
+One ``CellRunner`` actor (``twin.sweep_worker``) per worker picks the OpenGL backend, imports MuJoCo and keeps its
 process, caches and EGL context for all its cells. A cell is ``twin.run.run`` of
 ``twin.axes.run_config(cell.axes)``, exactly what ``twin run`` makes of the same choices; its
 folder (``runs/KEY/``: telemetry.csv, summary.json) is kept with ``keep_runs`` or when it fails.
@@ -14,83 +14,20 @@ from __future__ import annotations
 
 import logging
 import os
-import shutil
-import socket
 import sys
 import time
-import traceback
 from collections import deque
 from dataclasses import dataclass
-from importlib import metadata
 from pathlib import Path
 from typing import Any, Optional
 
-from twin.results import SUMMARY_COLUMNS, ResultsStore, axis_type, columns_for
+from twin.results import ResultsStore, axis_type, columns_for
 from twin.sweep_spec import Cell, SweepSpec
+from twin.sweep_worker import CellRunner, cell_row, first_line
 
 MAX_ATTEMPTS = 2
 """Runs of a cell whose worker dies before it is recorded as failed."""
 RUNS_DIR = "runs"
-ERROR_NAME = "error.txt"
-"""A failed cell's traceback, in its ``runs/KEY/`` folder."""
-
-
-def _versions() -> dict[str, str]:
-    import mujoco
-    import ray
-
-    return {"version_follower_twin": metadata.version("follower-twin"), "version_mujoco": mujoco.__version__,
-            "version_ray": ray.__version__}
-
-
-def _first_line(err: BaseException) -> str:
-    text = str(err).strip().splitlines()
-    return f"{type(err).__name__}: {text[0] if text else ''}".rstrip(": ")
-
-
-def cell_row(cell: Cell) -> dict[str, Any]:
-    """The columns of a cell's row that the spec decides."""
-    return {"cell": cell.index, "test": cell.test, "sample": cell.sample, "key": cell.key, **cell.axes}
-
-
-class CellRunner:
-    """Runs cells one after another in one process (a Ray actor, or in-process)."""
-
-    def __init__(self, runs_dir: str, keep_runs: bool) -> None:
-        from twin.gl import choose_backend
-
-        choose_backend()  # on this worker's machine, before MuJoCo loads
-        from twin.run import run
-
-        self._run = run
-        self.runs_dir = Path(runs_dir)
-        self.keep_runs = keep_runs
-        self.worker = f"{socket.gethostname()}:{os.getpid()}"
-        self.versions = _versions()
-
-    def ready(self) -> str:
-        """Returns once the actor is up (its imports done): the worker's name."""
-        return self.worker
-
-    def run_cell(self, cell: Cell) -> dict[str, Any]:
-        """The cell's row: its summary and outcomes, or ``failed`` with the error."""
-        from twin.axes import run_config
-        from twin.outcomes import outcomes
-
-        row = {**cell_row(cell), "worker": self.worker, **self.versions}
-        out_dir = self.runs_dir / cell.key
-        try:
-            result = self._run(run_config(cell.axes), out_dir)
-            numbers = {**result.summary, **outcomes(result.columns)}
-            row.update(status="ok", **{k: numbers.get(k) for k in SUMMARY_COLUMNS})
-        except Exception as err:  # recorded in the row; the folder keeps the whole traceback for a look
-            row.update(status="failed", error=_first_line(err))
-            out_dir.mkdir(parents=True, exist_ok=True)
-            (out_dir / ERROR_NAME).write_text(traceback.format_exc(), encoding="utf-8")
-            return row
-        if not self.keep_runs:
-            shutil.rmtree(out_dir, ignore_errors=True)
-        return row
 
 
 @dataclass(frozen=True)
@@ -126,7 +63,7 @@ def _start_ray(address: Optional[str], workers: Optional[int]) -> tuple[int, flo
         try:
             ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING)
         except (ConnectionError, ValueError, RuntimeError) as err:
-            raise ValueError(f"--address {address}: cannot join the Ray cluster ({_first_line(err)})") from None
+            raise ValueError(f"--address {address}: cannot join the Ray cluster ({first_line(err)})") from None
     cpus = int(ray.cluster_resources().get("CPU", 1))
     return max(1, min(workers or cpus, cpus)), time.perf_counter() - start
 
@@ -180,9 +117,9 @@ def run_sweep(spec: SweepSpec, out_dir: Path, *, address: Optional[str] = None, 
                         submit(actor)
                         continue
                     row = {**cell_row(cell), "status": "failed",
-                           "error": f"the worker died {attempt} times: {_first_line(err)}"}
+                           "error": f"the worker died {attempt} times: {first_line(err)}"}
                 except RayError as err:  # anything else Ray reports about the task: the cell failed
-                    row = {**cell_row(cell), "status": "failed", "error": _first_line(err)}
+                    row = {**cell_row(cell), "status": "failed", "error": first_line(err)}
                 row["attempts"] = attempt
                 failed += row["status"] != "ok"
                 store.add(row)
