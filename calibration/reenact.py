@@ -29,7 +29,7 @@ from calibration.replay_duties import START, TwinDrive, drive_logged_duties
 from controller.params import Params, PerceptionParams
 from controller.replay import DEFAULT_PRESET
 from controller.runlog import PARAMS_NAME, RecordedRun, load_run
-from twin.camera import CameraConfig
+from twin.camera_config import CameraConfig
 from twin.command_params import command_params
 from twin.leader_path import LeaderPath, read_leader_path
 from twin.physics import Pose2D

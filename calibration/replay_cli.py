@@ -27,7 +27,7 @@ def _start(text: str) -> Pose2D:
 def _replay_duties(args: argparse.Namespace) -> int:
     from calibration.replay_duties import (MIN_BIN_FRAMES, START, TOLERANCE_DPS, TOLERANCE_FRAC, bins_verdict,
                                            format_bins, replay_run, write_replay)
-    from twin.camera import CameraConfig
+    from twin.camera_config import CameraConfig
     from twin.command_params import command_params
     from twin.chassis_params import model_chassis
 

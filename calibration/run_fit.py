@@ -24,7 +24,7 @@ from calibration.measurements import Run
 from calibration.odometry import estimate_yaw, window_rates
 from calibration.replay_duties import drive_logged_duties, duty_bins, logged_run
 from controller.params import PerceptionParams
-from twin.camera import CameraConfig
+from twin.camera_config import CameraConfig
 from twin.chassis_params import ChassisParams
 
 

@@ -9,7 +9,7 @@ from twin.drive_cli import DRIVE_STARTS
 from calibration.odometry import CameraGeometry, OdometryConfig, estimate_yaw
 from calibration.replay_duties import drive_logged_duties
 from controller.params import PerceptionParams
-from twin.camera import CameraConfig
+from twin.camera_config import CameraConfig
 from twin.open_loop import ORIGIN
 
 GEOMETRY = CameraGeometry.from_perception(PerceptionParams())

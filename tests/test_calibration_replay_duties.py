@@ -9,7 +9,7 @@ import pytest
 import calibration
 from calibration.replay_duties import BIN_COLUMNS, FRAME_COLUMNS, START, drive_logged_duties, replay_run
 from controller.telemetry import read_telemetry
-from twin.camera import CameraConfig
+from twin.camera_config import CameraConfig
 from cli import main
 from twin.chassis_params import load_chassis
 

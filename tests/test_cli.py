@@ -77,3 +77,16 @@ def test_no_package_imports_the_command_layer_or_upward():
                          else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
                 found += [f"{path.relative_to(REPO)}: {n}" for n in names if n.split(".")[0] in banned]
     assert found == []
+
+
+def test_run_help_states_the_cameras_own_defaults(capsys):
+    from cli import main
+    from twin.camera_config import CameraConfig
+
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    camera = CameraConfig()
+    assert f"5-15 Hz on the car (default {camera.rate_hz:g})" in text
+    assert f"std of the frame interval, s (default {camera.jitter_s:g})" in text
+    assert f"capture-to-command latency, s (default {camera.latency_s:g})" in text

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from twin.axes import apply_axes
-from twin.camera import CameraConfig
+from twin.camera_config import CameraConfig
 from twin.faults import FAULT_COLUMNS, FaultConfig
 from twin.plots import range_angle_figure
 from twin.run import TRUTH_COLUMNS, RunConfig, run

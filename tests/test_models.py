@@ -7,7 +7,7 @@ import pytest
 
 from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
 from models import MODELS_DIR
-from twin.camera import CameraConfig
+from twin.camera_config import CameraConfig
 from twin.scenarios import START_RANGE_M, SCENARIOS, get_scenario
 from twin.chassis_params import model_chassis
 from twin.world import WorldOptions, build_world

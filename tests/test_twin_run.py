@@ -184,7 +184,7 @@ def test_a_rerun_leaves_no_stale_output_and_keeps_the_users_files(tmp_path):
 
 def test_summary_and_params_toml_say_how_to_run_it_again(tmp_path):
     from controller.params import load_params
-    from twin.camera import CameraConfig
+    from twin.camera_config import CameraConfig
     from twin.chassis_params import load_chassis, model_chassis
 
     given = tmp_path / "mine.toml"

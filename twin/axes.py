@@ -23,7 +23,7 @@ from typing import Any, Mapping
 
 from controller.fields import replace_from_table
 from controller.params import Params, params_from_dict, preset
-from twin.camera import CameraConfig, ExposureConfig
+from twin.camera_config import CameraConfig, ExposureConfig
 from twin.faults import FaultConfig
 from twin.look import LookConfig
 from twin.chassis_params import ChassisParams, model_chassis

@@ -23,9 +23,13 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--params", type=Path, help="params TOML, on top of its own preset line, else of --preset; "
                                                     "its [twin] table sets the physics")
     parser.add_argument("--seed", type=int, default=0, help="seed of frame jitter and sensor noise (default 0)")
-    parser.add_argument("--camera-hz", type=float, help="camera frame rate, 5-15 Hz on the car (default 10)")
-    parser.add_argument("--jitter", type=float, help="std of the frame interval, s (default 0.02)")
-    parser.add_argument("--latency", type=float, help="capture-to-command latency, s (default 0.1)")
+    from twin.camera_config import CameraConfig  # plain data: --help loads no MuJoCo
+
+    camera = CameraConfig()
+    parser.add_argument("--camera-hz", type=float,
+                        help=f"camera frame rate, 5-15 Hz on the car (default {camera.rate_hz:g})")
+    parser.add_argument("--jitter", type=float, help=f"std of the frame interval, s (default {camera.jitter_s:g})")
+    parser.add_argument("--latency", type=float, help=f"capture-to-command latency, s (default {camera.latency_s:g})")
     parser.add_argument("--overhead-factor", type=int, default=1,
                         help="overhead frames per camera frame in the video (default 1)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -91,7 +95,7 @@ def _check_options(args: argparse.Namespace) -> None:
 
 def _params_and_camera(args: argparse.Namespace):
     """The params choice, the twin's physics (None: the model's) and the camera of the options."""
-    from twin.camera import CameraConfig
+    from twin.camera_config import CameraConfig
     from twin.command_params import command_params
 
     choice, physics = command_params(args.params, args.preset)

@@ -15,7 +15,7 @@ from typing import Callable, Optional, Sequence
 
 from controller.params import Params
 from controller.runfolder import RunFolder
-from twin.camera import CameraConfig
+from twin.camera_config import CameraConfig
 from twin.chassis_params import ChassisParams
 from twin.plots import fig5_figure, save_figure
 from twin.run import RunConfig, RunResult, run_and_write
