@@ -11,9 +11,10 @@ loop in each scenario of ``twin list`` (seed 0, the ``paper`` preset), from the 
   the slope of the ball's green against the frame mean over those frames (what the exposure does:
   about 0 when it stays put, about -ball/mean when it holds the frame mean);
 - the peak score p_p (Eq. 10) and the mask's area A_L (Eq. 12) by range: the twin's true
-  range (``true_range_m``), else the run's own Eq. 14 range (``range_m``; the 2019 car's agrees
-  with the overhead video within +1.2 cm on ``leftTurnKalman``);
-- the ``paper`` preset's Eq. 14 range over that reference range (the twin's raw range bias);
+  range (``true_range_m``), else the run's own Eq. 14 range (``range_m``; the 2019 car's reads
+  short of its ball's disc: the disc row);
+- the ``paper`` preset's Eq. 14 range, the 2019 car's (``DETECTOR``'s) and the ball's half-peak
+  disc range (``calibration.ball_disc``, no mask threshold in it) over that reference range;
 - the odometry's confidence (``calibration.odometry``): the median NCC of consecutive frames
   and the share of them at the solver's ``min_ncc`` or more.
 
@@ -30,6 +31,7 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
+from calibration.ball_disc import disc_range_m
 from calibration.odometry import OdometryConfig, estimate_yaw
 from controller.params import preset
 from controller.perception import detect
@@ -62,6 +64,10 @@ class FrameStats:
     """Median A_L of ``AREA_DETECTOR``'s mask per bin."""
     paper_range_ratio: float
     """Median of ``AREA_DETECTOR``'s Eq. 14 range over the reference range (the truth, or the car's own)."""
+    flown_range_ratio: float
+    """The same for ``DETECTOR``'s Eq. 14 range (a 2019 run's own: 1)."""
+    disc_range_ratio: float
+    """The same for the ball's half-peak disc range."""
     odometry_ncc: float
     odometry_confident_pct: float
 
@@ -78,7 +84,7 @@ def frame_stats(name: str, frames: np.ndarray, t_s: np.ndarray, range_m: np.ndar
     """The statistics of (N, H, W, 3) uint8 ``frames`` at times ``t_s``; ``range_m`` per frame (NaN: unknown)."""
     means = frames.mean(axis=(1, 2, 3))
     saturated = (frames.min(axis=3) >= SATURATED_LEVEL).mean(axis=(1, 2))
-    balls, ball_means, peaks, areas, ranges, ratios = [], [], [], [], [], []
+    balls, ball_means, peaks, areas, ranges, ratios, flown, disc = [], [], [], [], [], [], [], []
     for frame, mean, r in zip(frames, means, range_m):
         found = detect(frame, DETECTOR, with_mask=True)
         if not found.visible:  # the detector's min_area_pct: the 2019 car's smallest target
@@ -89,6 +95,9 @@ def frame_stats(name: str, frames: np.ndarray, t_s: np.ndarray, range_m: np.ndar
         paper = detect(frame, AREA_DETECTOR)
         areas.append(paper.area_px)
         ranges.append(r)
+        if np.isfinite(r):
+            flown.append(found.range_m / r)
+            disc.append(disc_range_m(frame, DETECTOR.perception) / r)
         if paper.visible and np.isfinite(r):
             ratios.append(paper.range_m / r)
     ranges_m = np.asarray(ranges, float)
@@ -102,7 +111,7 @@ def frame_stats(name: str, frames: np.ndarray, t_s: np.ndarray, range_m: np.ndar
         name, len(frames), float(np.median(means)), 100.0 * float(np.median(saturated)),
         (float(ball[0]), float(ball[1]), float(ball[2])), slope,
         _median_by_bin(ranges_m, np.asarray(peaks)), _median_by_bin(ranges_m, np.asarray(areas, float)),
-        float(np.median(ratios)) if ratios else float("nan"),
+        *(_median(values) for values in (ratios, flown, disc)),
         float(np.median(ncc)) if ncc.size else float("nan"),
         100.0 * float(np.mean(ncc >= OdometryConfig().min_ncc)) if ncc.size else float("nan"))
 
@@ -131,6 +140,12 @@ def twin_stats(scenario: str, seed: int = 0) -> FrameStats:
         return run_stats(Path(out), f"twin {scenario}")
 
 
+def _median(values: list[float]) -> float:
+    """The median of the finite ``values`` (NaN when there are none)."""
+    finite = [v for v in values if np.isfinite(v)]
+    return float(np.median(finite)) if finite else float("nan")
+
+
 def _cell(value: float, digits: int = 1) -> str:
     return "-" if not np.isfinite(value) else f"{value:.{digits}f}"
 
@@ -149,6 +164,8 @@ def table(columns: Sequence[FrameStats]) -> str:
     rows += [(f"paper mask area A_L (px), {b}", lambda s, i=i: _cell(s.area_px_by_range[i], 0))
              for i, b in enumerate(bins)]
     rows += [("paper Eq. 14 range / reference range, median", lambda s: _cell(s.paper_range_ratio, 3)),
+             ("2019 car's Eq. 14 range / reference range, median", lambda s: _cell(s.flown_range_ratio, 3)),
+             ("half-peak disc range / reference range, median", lambda s: _cell(s.disc_range_ratio, 3)),
              ("odometry: median NCC, consecutive frames", lambda s: _cell(s.odometry_ncc, 2)),
              (f"odometry: pairs at NCC >= {OdometryConfig().min_ncc:g} (%)", lambda s: _cell(s.odometry_confident_pct, 0))]
     header = "| statistic | " + " | ".join(s.name for s in columns) + " |"

@@ -31,9 +31,11 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from calibration import overhead_detect as detect
+from calibration.ball_disc import BALL_DIAMETER_M as BALL_DIAMETERS_M
+from calibration.ball_disc import sphere_range_m
 
-BALL_DIAMETER_M = 0.07
-"""The yellow ball (Section II)."""
+BALL_DIAMETER_M = BALL_DIAMETERS_M["yellow"]
+"""The 2019 runs' yellow ball."""
 BALL_CENTER_HEIGHT_M = 0.165
 """models/leader/truck.xml, site ``ball_center``."""
 FOLLOWER_POINT_HEIGHT_M = 0.04
@@ -233,8 +235,7 @@ def ball_points(camera: FloorCamera, pixels: np.ndarray, diameter_px: np.ndarray
     The range comes from the size alone: a sphere of radius r at range D subtends 2 asin(r / D).
     """
     pix = np.atleast_2d(np.asarray(pixels, float))
-    half_angle = np.arctan(np.asarray(diameter_px, float) / (2 * camera.focal_px))
-    range_m = (BALL_DIAMETER_M / 2) / np.sin(half_angle)
+    range_m = sphere_range_m(diameter_px, camera.focal_px, BALL_DIAMETER_M)
     rays = np.column_stack([(pix[:, 0] - camera.cx_px) / camera.focal_px,
                             (pix[:, 1] - camera.cy_px) / camera.focal_px, np.ones(len(pix))]) @ camera._rotation()
     rays /= np.linalg.norm(rays, axis=1, keepdims=True)

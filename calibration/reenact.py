@@ -23,6 +23,7 @@ from typing import Optional
 
 import numpy as np
 
+from calibration.ball_disc import RangeScale, range_scale
 from calibration.leader_path import reconstruct
 from calibration.log_compare import Comparison, compare_logs
 from calibration.replay_duties import START, TwinDrive, drive_logged_duties
@@ -55,6 +56,8 @@ class Reenactment:
     seed: int
     path_source: str
     """``truth`` (a twin-made run), ``file`` (a given leader_path.csv) or ``log`` (rebuilt from the log)."""
+    range_scale: Optional[RangeScale] = None
+    """What the logged ranges were multiplied by to place the ball (a path rebuilt from the log only)."""
 
     @property
     def frame_times_s(self) -> tuple[float, ...]:
@@ -144,11 +147,25 @@ def _raised_spans(t_s: np.ndarray, raised: np.ndarray) -> tuple[tuple[float, flo
     return tuple((float(a), float(b)) for a, b, up in zip(t_s, ends, raised) if up)
 
 
+def logged_range_scale(run: RecordedRun, perception: PerceptionParams, given: Optional[float] = None) -> RangeScale:
+    """How far the ball was over the logged range: ``given``, else measured on the run's frames
+    (``calibration.ball_disc``), else 1 (a run folder without frames)."""
+    if given is not None:
+        if not 0.1 <= given <= 10.0 or not math.isfinite(given):
+            raise ValueError(f"range scale: must be in [0.1, 10], got {given!r}")
+        return RangeScale(float(given), 0, "given")
+    if run.camera is None:
+        return RangeScale(1.0, 0, "none")
+    return range_scale(run.camera, np.asarray(run.log.get("range_m", np.full(run.n_frames, np.nan)), float),
+                       perception)
+
+
 def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_name: Optional[str] = None,
-            leader_path_csv: Optional[str] = None, seed: Optional[int] = None
+            leader_path_csv: Optional[str] = None, seed: Optional[int] = None, range_scale_given: Optional[float] = None
             ) -> tuple[Reenactment, Optional[TwinDrive]]:
     """The re-enactment of a run folder, and the open-loop drive through its duties that placed its
-    sightings (None for a twin-made run, whose path is its truth)."""
+    sightings (None for a twin-made run, whose path is its truth). A path rebuilt from the log puts the
+    ball at the logged range times ``logged_range_scale`` (``range_scale_given``, else the frames')."""
     run = load_run(run_dir)
     t_s = np.asarray(run.log["t_s"], float)
     if run.n_frames < 2 or not np.all(np.isfinite(t_s)) or t_s[0] < 0 or np.any(np.diff(t_s) <= 0):
@@ -159,6 +176,7 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
     camera = _camera(summary)
     visible = np.asarray(run.log["visible"], bool)
     start = START
+    scale = None
     if summary is not None and leader_path_csv is None:
         path, path_source = _truth_path(run), "truth"
         start = _recorded_start(summary)
@@ -176,7 +194,9 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
             path, path_source = read_leader_path(leader_path_csv), "file"
         else:
             hidden = np.array([any(a <= t < b for a, b in sheet) for t in t_s], bool)
-            path = reconstruct(t_s, drive.camera_x_m, drive.camera_y_m, yaw, visible, range_m, angle_deg, ahead,
+            scale = logged_range_scale(run, params.perception, range_scale_given)
+            path = reconstruct(t_s, drive.camera_x_m, drive.camera_y_m, yaw, visible, scale.scale * range_m, angle_deg,
+                               ahead,
                                view_deg=image_azimuths_deg(params.perception), hidden=hidden)
             path_source = "log"
     first = path.pose_at(0.0)
@@ -186,7 +206,7 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
         leader_path=path, start=start)
     if seed is None:
         seed = int(summary.get("seed", 0)) if summary is not None else 0
-    return Reenactment(run, scenario, params, params_source, physics, camera, seed, path_source), drive
+    return Reenactment(run, scenario, params, params_source, physics, camera, seed, path_source, scale), drive
 
 
 def comparison(reenactment: Reenactment, twin_columns: dict[str, np.ndarray]) -> Comparison:
@@ -219,6 +239,9 @@ def summary(reenactment: Reenactment, compared: Comparison) -> dict:
         "physics": "model" if reenactment.physics is None else "[twin] table",
         "seed": reenactment.seed,
         "leader_path": reenactment.path_source,
+        "range_scale": None if reenactment.range_scale is None else reenactment.range_scale.scale,
+        "range_scale_source": None if reenactment.range_scale is None else reenactment.range_scale.source,
+        "range_scale_frames": None if reenactment.range_scale is None else reenactment.range_scale.frames,
         "sheet_raised_s": [list(span) for span in reenactment.scenario.sheet_raised_s],
         **numbers,
         "first_blind_start_difference_s": (twin_blind[0][0] - real_blind[0][0] if real_blind and twin_blind else None),
@@ -229,13 +252,14 @@ def summary(reenactment: Reenactment, compared: Comparison) -> dict:
 
 def reenact(run_dir: str | Path, out_dir: str | Path, *, params_file: Optional[str] = None,
             preset_name: Optional[str] = None, leader_path_csv: Optional[str] = None, seed: Optional[int] = None,
-            video: bool = False, progress: bool = False) -> tuple[Reenactment, Comparison]:
+            range_scale_given: Optional[float] = None, video: bool = False, progress: bool = False
+            ) -> tuple[Reenactment, Comparison]:
     """Re-enact ``run_dir`` into ``out_dir``: the twin's run in ``out_dir/twin``, the comparison beside it."""
     from controller.runfolder import RunFolder
     from twin.plots import save_figure
 
     reenactment, _ = prepare(run_dir, params_file=params_file, preset_name=preset_name,
-                             leader_path_csv=leader_path_csv, seed=seed)
+                             leader_path_csv=leader_path_csv, seed=seed, range_scale_given=range_scale_given)
     out_dir = Path(out_dir)
     with RunFolder(out_dir, clears=OUTPUTS) as folder:
         result = run_and_write(run_config(reenactment, save_frames=video), out_dir / TWIN_DIR, plot=True,

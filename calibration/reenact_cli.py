@@ -33,6 +33,13 @@ def _span_text(spans: list) -> str:
     return ", ".join(f"{start:.2f} s for {length:.2f} s" for start, length in spans) or "none"
 
 
+def _scale_text(scale) -> str:
+    """The range scale and where it came from (``calibration.ball_disc.RangeScale``)."""
+    why = {"frames": f"the ball's half-peak disc over {scale.frames} of the run's frames",
+           "given": "--range-scale", "none": "no frames to measure it on"}[scale.source]
+    return f"{scale.scale:.3f} ({why})"
+
+
 def _claims(args: argparse.Namespace, out: Path) -> int:
     import csv
 
@@ -40,11 +47,13 @@ def _claims(args: argparse.Namespace, out: Path) -> int:
     from controller.runfolder import RunFolder
 
     reenactment, _ = prepare(args.run_dir, params_file=args.params, preset_name=args.preset,
-                             leader_path_csv=args.leader_path)
+                             leader_path_csv=args.leader_path, range_scale_given=args.range_scale)
     rows = seed_runs(reenactment, args.seeds)
     lines = [f"{args.run_dir} re-enacted over seeds 0-{args.seeds - 1} ({reenactment.params_source}, physics "
              f"{'model' if reenactment.physics is None else '[twin] table'}, truck path from the "
-             f"{reenactment.path_source})", *claims_text(rows)]
+             f"{reenactment.path_source}"
+             + ("" if reenactment.range_scale is None else f", logged range x {_scale_text(reenactment.range_scale)}")
+             + ")", *claims_text(rows)]
     with RunFolder(out, clears=("claims.csv", "claims.md")) as folder:
         with open(folder.part(out / "claims.csv"), "w", newline="", encoding="utf-8") as f:
             writer = csv.DictWriter(f, CLAIM_COLUMNS)
@@ -64,11 +73,13 @@ def _reenact(args: argparse.Namespace) -> int:
     if args.seeds is not None:
         return _claims(args, out)
     reenactment, compared = reenact(args.run_dir, out, params_file=args.params, preset_name=args.preset,
-                                    leader_path_csv=args.leader_path, seed=args.seed, video=args.video,
-                                    progress=not args.quiet)
+                                    leader_path_csv=args.leader_path, seed=args.seed,
+                                    range_scale_given=args.range_scale, video=args.video, progress=not args.quiet)
     s = summary(reenactment, compared)
     print(f"{args.run_dir}: re-enacted with {s['params']} (filter {'on' if s['kalman'] else 'off'}), physics "
           f"{s['physics']}, truck path from the {s['leader_path']}, seed {s['seed']}")
+    if reenactment.range_scale is not None:
+        print(f"ball placed at the logged range x {_scale_text(reenactment.range_scale)}")
     print(f"visibility agrees on {100 * s['visibility_agreement']:.1f} % of {s['frames']} frames; "
           f"both see the ball in {s['both_visible_frames']}")
     print(f"blind spans: real {_span_text(s['real_blind_spans'])}; twin {_span_text(s['twin_blind_spans'])}")
@@ -90,6 +101,8 @@ def add_reenact(subparsers: argparse._SubParsersAction) -> None:
                                       "flown2019; its [twin] table sets the physics (default: the model's)")
     cmd.add_argument("--seed", type=_seed, help="seed of the sensor noise (default: the run's own, else 0)")
     cmd.add_argument("--leader-path", help="leader_path.csv to move the truck along instead of rebuilding it")
+    cmd.add_argument("--range-scale", type=float, help="multiply the logged range by this to place the ball "
+                                                        "(default: measured on the run's frames, calibration/ball_disc.py)")
     cmd.add_argument("--video", action="store_true", help="also write reenact.mp4 (real | twin | mask | logs)")
     cmd.add_argument("--seeds", type=_positive, help="instead: N closed-loop runs with the filter on and N with it "
                                                      "off, on the camera's own clock; claims.csv and claims.md")

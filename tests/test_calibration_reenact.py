@@ -61,12 +61,16 @@ def test_the_2019_left_turn_re_enacted_from_its_log(real_runs, tmp_path, capsys)
     assert main(["reenact", str(real_runs / "leftTurnKalman"), "--out", str(out), "--quiet"]) == 0
     printed = capsys.readouterr().out
     assert "filter on" in printed and "truck path from the log" in printed
+    assert "ball placed at the logged range x 1.16" in printed and "65 of the run's frames" in printed
     summary = json.loads((out / "reenact.json").read_text())
+    assert summary["range_scale_source"] == "frames" and 1.10 <= summary["range_scale"] <= 1.22
     assert summary["leader_path"] == "log" and summary["sheet_raised_s"] == []  # the truck left the view: no sheet
     assert summary["frames"] == 91 and summary["real_blind_spans"][0][0] == 4.33
     # measured 2026-12-15 (the model fitted to the runs, the textured room, the exposure's ceiling): 96.7 %;
-    # the twin goes blind at 4.58 s for 2.02 s (real 4.33 s for 2.38 s)
+    # the twin goes blind at 4.58 s for 2.02 s (real 4.33 s for 2.38 s); range RMS 0.064 m with the ball at
+    # 1.164 x the logged range (0.130 m at 1.0), duty RMS 0.036 / 0.026
     assert summary["visibility_agreement"] >= 0.95
+    assert summary["rms_range_m"] <= 0.10
     assert len(summary["twin_blind_spans"]) == 1  # and finds it again
     assert abs(summary["first_blind_start_difference_s"]) <= 0.5 and abs(summary["first_blind_length_difference_s"]) <= 0.5
     assert summary["rms_duty_left"] <= 0.15 and summary["rms_duty_right"] <= 0.15
@@ -75,6 +79,22 @@ def test_the_2019_left_turn_re_enacted_from_its_log(real_runs, tmp_path, capsys)
     assert path[0] == "t_s,x_m,y_m,yaw_deg,source" and len(path) == 92
     assert sum(line.endswith(",filled") for line in path) == 23  # the 23 blind frames
     assert (out / "compare.png").stat().st_size > 10_000 and (out / "twin" / "telemetry.csv").is_file()
+
+
+def test_the_range_scale_given_places_the_ball_at_that_multiple_of_the_logged_range(real_runs):
+    from calibration.reenact import prepare
+    ltk = real_runs / "leftTurnKalman"
+    as_logged, drive = prepare(ltk, range_scale_given=1.0)
+    scaled, _ = prepare(ltk, range_scale_given=1.2)
+    assert scaled.range_scale.source == "given" and scaled.range_scale.scale == 1.2
+    first = np.flatnonzero(as_logged.scenario.leader_path.seen)[0]
+    ahead = __import__("calibration.reenact", fromlist=["ball_ahead_m"]).ball_ahead_m()
+    def ball_range(path):  # the smoothed ball's distance from the camera at the first sighting
+        x, y, yaw = path.x_m[first], path.y_m[first], np.radians(path.yaw_deg[first])
+        return np.hypot(x + ahead * np.cos(yaw) - drive.camera_x_m[first], y + ahead * np.sin(yaw) - drive.camera_y_m[first])
+    assert ball_range(scaled.scenario.leader_path) / ball_range(as_logged.scenario.leader_path) == pytest.approx(1.2, rel=0.03)
+    with pytest.raises(ValueError, match="range scale"):
+        prepare(ltk, range_scale_given=0.0)
 
 
 def test_the_2019_obscuration_gets_the_sheet_over_its_blind_spans(real_runs, tmp_path):
