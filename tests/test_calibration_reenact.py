@@ -108,6 +108,7 @@ def test_the_2019_obscuration_gets_the_sheet_over_its_blind_spans(real_runs, tmp
     (["reenact", "{tmp}/nowhere"], "no such run folder"),
     (["reenact", "{runs}/leftTurnKalman", "--seed", "-1"], "--seed"),
     (["reenact", "{runs}/leftTurnKalman", "--leader-path", "{tmp}/none.csv", "--out", "{tmp}/o"], "none.csv"),
+    (["reenact", "{runs}/leftTurnKalman", "--range-scale", "nan", "--out", "{tmp}/o"], "range scale: must be in"),
 ])
 def test_bad_input_is_one_line(real_runs, tmp_path, capsys, argv, message):
     argv = [a.format(tmp=tmp_path, runs=real_runs) for a in argv]
