@@ -46,4 +46,4 @@ scenarios: gl
 	$(BIN)/twin make-scenario data/real_runs/sporadicObscurationNoKalman --name sporadic-obscuration-2019 \
 	  --description "the 2019 sporadicObscurationNoKalman run: the truck's path and the sheet's times from the log"
 	$(BIN)/twin make-scenario data/overhead/30sCircle.toml --name circle-2019 \
-	  --description "the 2019 30 s circle: 1.310 m radius, 0.452 m/s, counter-clockwise (overhead video)"
+	  --description "the 2019 30 s circle: 1.185 m radius, 0.409 m/s, counter-clockwise (overhead video)"

@@ -37,7 +37,9 @@ from calibration.ball_disc import sphere_range_m
 BALL_DIAMETER_M = BALL_DIAMETERS_M["yellow"]
 """The 2019 runs' yellow ball."""
 BALL_CENTER_HEIGHT_M = 0.165
-"""models/leader/truck.xml, site ``ball_center``."""
+"""models/leader/truck.xml, site ``ball_center``: the ball's plane of a clip without hub labels."""
+HUB_HEIGHT_M = 0.032
+"""The toy truck's wheel hubs above the floor: the axles of its 6.4 cm tyres (models/leader/truck.xml)."""
 FOLLOWER_POINT_HEIGHT_M = 0.04
 """The follower's blob centre: about the chassis plate (65 mm wheels, axle at 32.5 mm)."""
 IMAGE_SIZE_PX = (1280, 720)
@@ -104,6 +106,9 @@ class RunCalibration:
     follower_start_px: tuple[float, float]
     still_until_s: float
     lengths: tuple["KnownLength", ...] = ()
+    ball_height_m: float = BALL_CENTER_HEIGHT_M
+    """The plane of the ball's centre: measured over the truck's hubs (``ball_height_over_hubs_m``) when
+    ``[labels]`` has ``truck_hubs_px`` and ``ball_over_hubs_px``."""
 
 
 def _pairs(value: Any, what: str) -> np.ndarray:
@@ -133,7 +138,14 @@ def calibration_from_dict(data: dict[str, Any]) -> RunCalibration:
     lengths = data.get("length", [])
     if not isinstance(lengths, list):
         raise ValueError("length: expected an array of tables [[length]]")
-    return RunCalibration(lengths=tuple(known_length_from_dict(entry) for entry in lengths),
+    ball_height = BALL_CENTER_HEIGHT_M
+    if "truck_hubs_px" in labels or "ball_over_hubs_px" in labels:
+        try:
+            hubs, ball_over = (_pairs([labels[key]], f"labels.{key}")[0] for key in ("truck_hubs_px", "ball_over_hubs_px"))
+        except KeyError as err:
+            raise ValueError(f"labels: truck_hubs_px and ball_over_hubs_px go together; missing {err}") from None
+        ball_height = ball_height_over_hubs_m(camera, ball_over, hubs)
+    return RunCalibration(lengths=tuple(known_length_from_dict(entry) for entry in lengths), ball_height_m=ball_height,
                           name=str(data.get("name", "")), camera=camera, floor_polygon_px=polygon,
                           ball_start_px=(float(ball[0]), float(ball[1])),
                           ball_start_diameter_px=float(labels["ball_start_diameter_px"]),
@@ -146,6 +158,29 @@ def load_calibration(path: str | Path) -> RunCalibration:
     from controller.tomlfile import load_toml
 
     return load_toml(path, calibration_from_dict, "overhead calibration")
+
+
+def ball_height_over_hubs_m(camera: FloorCamera, ball_px: Sequence[float], hubs_px: Sequence[float],
+                            hubs_z_m: float = HUB_HEIGHT_M) -> float:
+    """How high the ball's centre stands, from one frame of the truck at rest: the height at which the
+    ball's ray (seen at ``ball_px``) stands over the floor point under its wheel hubs' centroid (seen at
+    ``hubs_px``, ``hubs_z_m`` up), along the line from the camera's foot to that point (the ball sits
+    over the truck's middle; its 2 cm behind the body's origin is within the labels' few pixels)."""
+    from scipy.optimize import brentq
+
+    ground = camera.to_floor(np.array([hubs_px], float), hubs_z_m)[0]
+    if not np.all(np.isfinite(ground)):
+        raise ValueError(f"labels.truck_hubs_px {list(hubs_px)}: above the horizon")
+    away = ground / np.linalg.norm(ground)
+
+    def beyond_hubs_m(z_m: float) -> float:
+        return float((camera.to_floor(np.array([ball_px], float), z_m)[0] - ground) @ away)
+
+    low, high = -0.5, camera.height_m - 0.05
+    if not beyond_hubs_m(low) * beyond_hubs_m(high) < 0:
+        raise ValueError(f"labels.ball_over_hubs_px {list(ball_px)}: its ray stands over the hubs at no height "
+                         f"below the camera")
+    return float(brentq(beyond_hubs_m, low, high, xtol=1e-6))
 
 
 # ---------------------------------------------------------------- lengths that are not the ball
@@ -363,13 +398,13 @@ def track_pixels(video: str | Path, run: RunCalibration) -> np.ndarray:
     return np.array(rows, float)
 
 
-def floor_tracks(pixels: np.ndarray, camera: FloorCamera) -> np.ndarray:
+def floor_tracks(pixels: np.ndarray, camera: FloorCamera, ball_height_m: float = BALL_CENTER_HEIGHT_M) -> np.ndarray:
     """The floor tracks (columns :data:`TRACK_COLUMNS`) of pixel detections through ``camera``.
 
-    The truck is where its ball's ray meets the plane of the ball's centre; the follower where its blob
-    centre's ray meets the plane of its chassis.
+    The truck is where its ball's ray meets the plane of the ball's centre, ``ball_height_m`` up; the
+    follower where its blob centre's ray meets the plane of its chassis.
     """
-    truck = camera.to_floor(pixels[:, 1:3], BALL_CENTER_HEIGHT_M)
+    truck = camera.to_floor(pixels[:, 1:3], ball_height_m)
     follower = camera.to_floor(pixels[:, 5:7], FOLLOWER_POINT_HEIGHT_M)
     return np.column_stack([pixels[:, 0], truck, pixels[:, 4], follower, pixels[:, 7]])
 

@@ -71,13 +71,14 @@ def _overhead_track(args: argparse.Namespace) -> int:
         raise ValueError(f"--out {args.out}: exists and is not a folder")
     args.out.mkdir(parents=True, exist_ok=True)
     pixels = overhead.track_pixels(args.video, calibration)
-    tracks = overhead.floor_tracks(pixels, calibration.camera)
+    tracks = overhead.floor_tracks(pixels, calibration.camera, calibration.ball_height_m)
     overhead.write_table(args.out / "overhead_pixels.csv", overhead.PIXEL_COLUMNS, pixels)
     csv_path = overhead.write_table(args.out / "overhead_track.csv", overhead.TRACK_COLUMNS, tracks)
     png_path = plot_tracks(args.out / "overhead_track.png", tracks, f"{calibration.name}: {args.video.name}")
     if args.log is not None:
         _print_alignment(args.log, tracks, calibration)
     seen_truck, seen_follower = (float(np.mean(tracks[:, k] > 0)) for k in (3, 6))
+    print(f"the ball's centre {100 * calibration.ball_height_m:.1f} cm above the floor (its plane for the truck)")
     print(f"{len(tracks)} frames; truck seen in {100 * seen_truck:.0f} %, follower in {100 * seen_follower:.0f} %")
     print(f"wrote {csv_path} and {png_path}")
     return 0

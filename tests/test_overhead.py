@@ -174,3 +174,35 @@ def test_a_broken_length_label_is_one_line(tmp_path):
     path.write_text(text.replace("length_m = 0.17", "length_m = -1"), encoding="utf-8")
     with pytest.raises(ValueError, match="out of range"):
         ov.load_calibration(path)
+
+
+def test_the_balls_height_over_the_trucks_hubs_is_recovered_and_places_its_track():
+    camera = ov.FloorCamera(focal_px=1030.0, height_m=0.92, pitch_deg=21.0)
+    hubs, ball = np.array([0.3, 2.2, ov.HUB_HEIGHT_M]), np.array([0.3, 2.2, 0.215])  # the ball straight above them
+    hubs_px, ball_px = camera.project(np.array([hubs, ball]))
+    assert ov.ball_height_over_hubs_m(camera, ball_px, hubs_px) == pytest.approx(0.215, abs=1e-5)
+    pixels = np.array([[0.0, *ball_px, 30.0, 1.0, np.nan, np.nan, 0.0]])
+    on_its_plane = ov.floor_tracks(pixels, camera, 0.215)[0, 1:3]
+    assert on_its_plane == pytest.approx([0.3, 2.2], abs=1e-6)
+    on_the_model = ov.floor_tracks(pixels, camera)[0, 1:3]
+    # on the model's 16.5 cm plane the ray runs on past the ball, 0.05 m lower: by 0.05 / (0.92 - 0.215) of its
+    # run from the camera's foot
+    assert np.hypot(*on_the_model) - np.hypot(0.3, 2.2) == pytest.approx(0.05 / (0.92 - 0.215) * np.hypot(0.3, 2.2), rel=0.01)
+
+
+@pytest.mark.parametrize("run, height_cm", [("leftTurnKalman", 21.0), ("sporadicObscurationNoKalman", 22.7),
+                                            ("30sCircle", 24.9)])
+def test_shipped_clips_place_the_ball_over_the_trucks_hubs(run, height_cm):
+    """Measured 2026-12-15 in each clip's own camera (the labels' scale): 21-25 cm, not the model's 16.5."""
+    assert 100 * ov.load_calibration(OVERHEAD_DATA / f"{run}.toml").ball_height_m == pytest.approx(height_cm, abs=0.1)
+
+
+def test_hub_labels_go_together_and_are_checked_in_one_line(tmp_path):
+    path = tmp_path / "bad.toml"
+    text = (OVERHEAD_DATA / "leftTurnKalman.toml").read_text(encoding="utf-8")
+    path.write_text(text.replace("ball_over_hubs_px = [891, 271]\n", ""), encoding="utf-8")
+    with pytest.raises(ValueError, match="go together; missing 'ball_over_hubs_px'"):
+        ov.load_calibration(path)
+    path.write_text(text.replace("ball_over_hubs_px = [891, 271]", "ball_over_hubs_px = [891, 900]"), encoding="utf-8")
+    with pytest.raises(ValueError, match="stands over the hubs at no height"):
+        ov.load_calibration(path)

@@ -29,10 +29,10 @@ def test_the_2019_scenarios_are_listed_beside_the_invented_ones(capsys):
 def test_the_circle_is_the_overhead_videos():
     circle = get_scenario("circle-2019")
     (segment,) = circle.segments
-    # data/overhead/30sCircle.toml: 1.310 m, 0.452 m/s, counter-clockwise (positive radius: to the left)
-    assert (segment.duration_s, segment.speed_mps, segment.turn_radius_m) == (30.0, 0.452, 1.31)
+    # data/overhead/30sCircle.toml: 1.185 m, 0.409 m/s, counter-clockwise (positive radius: to the left)
+    assert (segment.duration_s, segment.speed_mps, segment.turn_radius_m) == (30.0, 0.409, 1.185)
     # the invented circle's centre (0.3, 0.0): the truck starts below it heading +x, counter-clockwise
-    assert tuple(circle.leader_start) == pytest.approx((0.3, -1.31, 0.0))
+    assert tuple(circle.leader_start) == pytest.approx((0.3, -1.185, 0.0))
 
 
 def test_the_obscurations_sheet_is_the_logs_blind_spans_inside_the_image():
@@ -65,7 +65,7 @@ def test_a_scenario_file_round_trips_and_bad_files_are_one_line(tmp_path):
     assert straight.segments[0].turn_radius_m == math.inf and straight.leader_start == get_scenario("straight").leader_start
     good = (SCENARIO_DIR / "circle-2019.toml").read_text()
     for change, message in ((("duration_s = 30.0", "duration_s = -1.0"), "duration_s: must be > 0"),
-                            (("speed_mps = 0.452", "speed_mps = nan"), "expected a finite number"),
+                            (("speed_mps = 0.409", "speed_mps = nan"), "expected a finite number"),
                             (("name =", "nom = 1\nname ="), "unknown key(s) nom"),
                             (("[leader_start]", 'leader_path = "none.csv"\n[leader_start]'), "not both")):
         bad = tmp_path / "bad.toml"
