@@ -168,12 +168,18 @@ def test_shipped_calibrations_give_the_follower_its_true_size(run):
     assert ov.check_scale(ball_only, calibration.lengths).ratio < 0.85
 
 
-def test_a_broken_length_label_is_one_line(tmp_path):
+def _load_edited(tmp_path: Path, old: str, new: str) -> ov.RunCalibration:
+    """leftTurnKalman's calibration with ``old`` replaced by ``new``."""
     path = tmp_path / "bad.toml"
     text = (OVERHEAD_DATA / "leftTurnKalman.toml").read_text(encoding="utf-8")
-    path.write_text(text.replace("length_m = 0.17", "length_m = -1"), encoding="utf-8")
+    assert old in text
+    path.write_text(text.replace(old, new), encoding="utf-8")
+    return ov.load_calibration(path)
+
+
+def test_a_broken_length_label_is_one_line(tmp_path):
     with pytest.raises(ValueError, match="out of range"):
-        ov.load_calibration(path)
+        _load_edited(tmp_path, "length_m = 0.17", "length_m = -1")
 
 
 def test_the_balls_height_over_the_trucks_hubs_is_recovered_and_places_its_track():
@@ -198,11 +204,7 @@ def test_shipped_clips_place_the_ball_over_the_trucks_hubs(run, height_cm):
 
 
 def test_hub_labels_go_together_and_are_checked_in_one_line(tmp_path):
-    path = tmp_path / "bad.toml"
-    text = (OVERHEAD_DATA / "leftTurnKalman.toml").read_text(encoding="utf-8")
-    path.write_text(text.replace("ball_over_hubs_px = [891, 271]\n", ""), encoding="utf-8")
     with pytest.raises(ValueError, match="go together; missing 'ball_over_hubs_px'"):
-        ov.load_calibration(path)
-    path.write_text(text.replace("ball_over_hubs_px = [891, 271]", "ball_over_hubs_px = [891, 900]"), encoding="utf-8")
+        _load_edited(tmp_path, "ball_over_hubs_px = [891, 271]\n", "")
     with pytest.raises(ValueError, match="stands over the hubs at no height"):
-        ov.load_calibration(path)
+        _load_edited(tmp_path, "ball_over_hubs_px = [891, 271]", "ball_over_hubs_px = [891, 900]")
