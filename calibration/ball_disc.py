@@ -67,9 +67,10 @@ class RangeScale:
 
     scale: float
     frames: int
-    """The frames it is the median of (0: no frames or too few, and the scale is 1)."""
+    """The frames it is the median of (0 when it is not measured)."""
     source: str
-    """``frames`` (measured on the run's frames), ``given`` or ``none`` (no frames: the log as it is)."""
+    """``frames`` (measured on the run's frames), ``given``, ``few frames`` (fewer than ``MIN_FRAMES`` with a
+    disc and a logged range) or ``no frames`` (a run folder without them); the last two leave the log as it is."""
 
 
 def range_scale(frames: Iterable[np.ndarray], logged_range_m: np.ndarray, perception: PerceptionParams) -> RangeScale:
@@ -79,5 +80,5 @@ def range_scale(frames: Iterable[np.ndarray], logged_range_m: np.ndarray, percep
     ratios = [disc_range_m(frame, perception) / r for frame, r in zip(frames, logged) if np.isfinite(r) and r > 0]
     ratios = [q for q in ratios if np.isfinite(q)]
     if len(ratios) < MIN_FRAMES:
-        return RangeScale(1.0, 0, "none")
+        return RangeScale(1.0, len(ratios), "few frames")
     return RangeScale(float(np.median(ratios)), len(ratios), "frames")

@@ -155,7 +155,7 @@ def logged_range_scale(run: RecordedRun, perception: PerceptionParams, given: Op
             raise ValueError(f"range scale: must be in [0.1, 10], got {given!r}")
         return RangeScale(float(given), 0, "given")
     if run.camera is None:
-        return RangeScale(1.0, 0, "none")
+        return RangeScale(1.0, 0, "no frames")
     return range_scale(run.camera, np.asarray(run.log.get("range_m", np.full(run.n_frames, np.nan)), float),
                        perception)
 

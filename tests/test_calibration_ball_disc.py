@@ -58,4 +58,4 @@ def test_the_2019_runs_logged_range_reads_short_of_the_balls_disc(real_runs):
 
 def test_too_few_frames_give_no_scale():
     frames = [ball_frame((40.0, 30.0), 9.0, 0.8)] * 3
-    assert range_scale(frames, np.full(3, 0.7), PAPER) == RangeScale(1.0, 0, "none")
+    assert range_scale(frames, np.full(3, 0.7), PAPER) == RangeScale(1.0, 3, "few frames")

@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from calibration.ball_disc import RangeScale
 from calibration.reenact import obscured_spans, reenact
 from cli import main
 from controller.params import preset
@@ -82,13 +83,13 @@ def test_the_2019_left_turn_re_enacted_from_its_log(real_runs, tmp_path, capsys)
 
 
 def test_the_range_scale_given_places_the_ball_at_that_multiple_of_the_logged_range(real_runs):
-    from calibration.reenact import prepare
+    from calibration.reenact import ball_ahead_m, prepare
     ltk = real_runs / "leftTurnKalman"
     as_logged, drive = prepare(ltk, range_scale_given=1.0)
     scaled, _ = prepare(ltk, range_scale_given=1.2)
     assert scaled.range_scale.source == "given" and scaled.range_scale.scale == 1.2
     first = np.flatnonzero(as_logged.scenario.leader_path.seen)[0]
-    ahead = __import__("calibration.reenact", fromlist=["ball_ahead_m"]).ball_ahead_m()
+    ahead = ball_ahead_m()
     def ball_range(path):  # the smoothed ball's distance from the camera at the first sighting
         x, y, yaw = path.x_m[first], path.y_m[first], np.radians(path.yaw_deg[first])
         return np.hypot(x + ahead * np.cos(yaw) - drive.camera_x_m[first], y + ahead * np.sin(yaw) - drive.camera_y_m[first])
@@ -139,3 +140,11 @@ def test_claims_over_seeds_through_the_command(real_runs, tmp_path, capsys):
     assert len(rows) == 5 and [r.split(",")[:2] for r in rows[1:]] == [
         ["True", "0"], ["True", "1"], ["False", "0"], ["False", "1"]]
     assert "filter on minus off" in (out / "claims.md").read_text()
+
+
+def test_a_run_without_frames_places_the_ball_at_the_logged_range(real_runs, tmp_path):
+    import shutil
+    from calibration.reenact import prepare
+    shutil.copy(real_runs / "sporadicObscurationNoKalman" / "telemetry.csv", tmp_path / "telemetry.csv")
+    reenactment, _ = prepare(tmp_path)
+    assert reenactment.range_scale == RangeScale(1.0, 0, "no frames")
