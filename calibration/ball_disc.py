@@ -4,11 +4,11 @@ Section III: the 7 cm ball fills 0.59 % of the image at 1 m (the 6.3 cm one 0.48
 disc. Eq. 14's alpha_r (0.59 m / sqrt(%)) was measured with the report's mask, which held
 (0.59 / 0.768)^2 = 59 % of that disc; a mask cut at a lower share of the peak score (Eq. 11's
 alpha) holds more of a ball that the lens and the pixels blur and the light shades, and with the
-same alpha_r reads short. The edge of a blurred uniform disc lies at half its peak for any
-symmetric blur narrower than the disc, so the pixels at >= half the peak (``DISC_LEVEL``, in
-Eq. 11's window about the peak) are the disc. Its equivalent diameter, the pinhole focal length
-of Eq. 13's azimuth span and the ball's diameter give the range: a sphere of radius r at range D
-subtends 2 asin(r / D).
+same alpha_r reads short. The edge of a blurred uniform disc lies half way from its background's
+score to its peak (``DISC_LEVEL``) for any symmetric blur narrower than the disc, so the connected
+pixels above that level are the disc. Its equivalent diameter,
+the pinhole focal length of Eq. 13's azimuth span and the ball's diameter give the range: a sphere
+of radius r at range D subtends 2 asin(r / D).
 
 ``range_scale`` holds a run's logged ranges against these: the median of disc range over logged
 range over the frames that saw the ball (the 2019 car ran the report's alpha_r with a looser mask,
@@ -16,49 +16,74 @@ range over the frames that saw the ball (the 2019 car ran the report's alpha_r w
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Iterable
 
+import cv2
 import numpy as np
 
+from calibration.odometry import CameraGeometry
 from controller.params import PerceptionParams
-from controller.perception import detect
+from controller.perception import check_frame, score_map
 
 BALL_DIAMETER_M = {"yellow": 0.07, "green": 0.063}
-"""The fiducial spheres by colour (Section III: a 7 cm yellow ball, a 6.3 cm green one)."""
+"""The fiducial spheres by colour (Section III: a 7 cm yellow ball, a 6.3 cm green one; the model's
+``truck.xml`` spheres are tested against the same numbers)."""
 DISC_LEVEL = 0.5
-"""The share of the peak score at which a blurred disc's edge lies."""
+"""Where a blurred disc's edge lies, between its background's score (0) and its peak's (1)."""
+BACKGROUND_RING_PX = (2.0, 4.0)
+"""The ring about the disc, this far outside its equivalent radius, whose median score is its background."""
 MIN_FRAMES = 5
 """Fewer frames with both a disc and a logged range than this give no scale (1.0)."""
 
 
-def focal_px(width_px: int, perception: PerceptionParams) -> float:
-    """The pinhole focal length, in pixels, of an image ``width_px`` wide spanning Eq. 13's 100 alpha_x degrees."""
-    span_deg = 100.0 * perception.alpha_x_deg_per_pct
-    return (width_px / 2.0) / math.tan(math.radians(span_deg / 2.0))
-
-
 def sphere_range_m(diameter_px: float | np.ndarray, focal_length_px: float,
                    ball_diameter_m: float) -> float | np.ndarray:
-    """Range of a sphere whose disc is ``diameter_px`` across: it subtends 2 asin(r / D)."""
+    """Range of a sphere whose disc is ``diameter_px`` across on the optical axis: it subtends 2 asin(r / D)."""
     half_angle = np.arctan(np.asarray(diameter_px, float) / (2.0 * focal_length_px))
     return (ball_diameter_m / 2.0) / np.sin(half_angle)
 
 
+def _component(mask: np.ndarray, row: int, col: int) -> np.ndarray:
+    """The 8-connected part of ``mask`` that holds pixel (row, col)."""
+    _, labels = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)
+    return labels == labels[row, col]
+
+
 def disc_range_m(frame: np.ndarray, perception: PerceptionParams) -> float:
-    """The range of the ball in ``frame`` from its disc at ``DISC_LEVEL`` of the peak; NaN when the
-    peak is below p_min (Eq. 10) or the disc touches the frame's edge (cut off, it reads long)."""
-    found = detect(frame, dataclasses.replace(perception, alpha_rel=DISC_LEVEL, min_area_pct=0.0), with_mask=True)
-    if not found.visible:
+    """The range of the ball in ``frame`` from its disc; NaN when the peak is below p_min (Eq. 10) or the
+    disc touches the frame's edge (cut off, it would read long).
+
+    The disc is the 8-connected region about the peak whose score is at least ``DISC_LEVEL`` of the way
+    from its background (the median score of ``BACKGROUND_RING_PX`` about a first disc, at half the peak) to the
+    peak. Off the optical axis by phi a sphere's image grows by 1 / cos^3 phi, which its equivalent
+    diameter takes back; the focal length and the axis are those of Eq. 13's azimuth span
+    (``calibration.odometry.CameraGeometry``).
+    """
+    check_frame(frame)
+    height, width = frame.shape[:2]
+    score, scale = score_map(frame, perception.color)
+    score = score.astype(np.float32)
+    row, col = divmod(int(np.argmax(score)), width)
+    peak = float(score[row, col])
+    if peak / scale < perception.p_min:
         return math.nan
-    mask = found.mask
-    if mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any():
+    disc = _component(score >= DISC_LEVEL * peak, row, col)
+    rows, cols = np.indices(score.shape)
+    distance = np.hypot(rows - rows[disc].mean(), cols - cols[disc].mean())
+    radius = math.sqrt(disc.sum() / math.pi)
+    ring = (distance >= radius + BACKGROUND_RING_PX[0]) & (distance <= radius + BACKGROUND_RING_PX[1]) & ~disc
+    background = float(np.median(score[ring])) if ring.any() else 0.0
+    disc = _component(score >= background + DISC_LEVEL * (peak - background), row, col)
+    if disc[0].any() or disc[-1].any() or disc[:, 0].any() or disc[:, -1].any():
         return math.nan
-    diameter_px = 2.0 * math.sqrt(found.area_px / math.pi)
-    return float(sphere_range_m(diameter_px, focal_px(frame.shape[1], perception),
-                                BALL_DIAMETER_M[perception.color]))
+    camera = CameraGeometry.from_perception(perception, width, height)
+    off_x = cols[disc].mean() + 0.5 - camera.centre_x_px
+    off_y = rows[disc].mean() + 0.5 - height / 2.0
+    cos_off = math.cos(math.atan(math.hypot(off_x, off_y) / camera.focal_px))
+    diameter_px = 2.0 * math.sqrt(disc.sum() / math.pi) * cos_off ** 1.5
+    return float(sphere_range_m(diameter_px, camera.focal_px, BALL_DIAMETER_M[perception.color]))
 
 
 @dataclass(frozen=True)

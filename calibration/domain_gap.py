@@ -13,8 +13,8 @@ loop in each scenario of ``twin list`` (seed 0, the ``paper`` preset), from the 
 - the peak score p_p (Eq. 10) and the mask's area A_L (Eq. 12) by range: the twin's true
   range (``true_range_m``), else the run's own Eq. 14 range (``range_m``; the 2019 car's reads
   short of its ball's disc: the disc row);
-- the ``paper`` preset's Eq. 14 range, the 2019 car's (``DETECTOR``'s) and the ball's half-peak
-  disc range (``calibration.ball_disc``, no mask threshold in it) over that reference range;
+- the ``paper`` preset's Eq. 14 range, the 2019 car's (``DETECTOR``'s) and the ball's disc
+  range (``calibration.ball_disc``, no mask threshold in it) over that reference range;
 - the odometry's confidence (``calibration.odometry``): the median NCC of consecutive frames
   and the share of them at the solver's ``min_ncc`` or more.
 
@@ -67,7 +67,7 @@ class FrameStats:
     flown_range_ratio: float
     """The same for ``DETECTOR``'s Eq. 14 range (a 2019 run's own: 1)."""
     disc_range_ratio: float
-    """The same for the ball's half-peak disc range."""
+    """The same for the ball's disc range (``calibration.ball_disc``)."""
     odometry_ncc: float
     odometry_confident_pct: float
 
@@ -165,7 +165,7 @@ def table(columns: Sequence[FrameStats]) -> str:
              for i, b in enumerate(bins)]
     rows += [("paper Eq. 14 range / reference range, median", lambda s: _cell(s.paper_range_ratio, 3)),
              ("2019 car's Eq. 14 range / reference range, median", lambda s: _cell(s.flown_range_ratio, 3)),
-             ("half-peak disc range / reference range, median", lambda s: _cell(s.disc_range_ratio, 3)),
+             ("ball's disc range / reference range, median", lambda s: _cell(s.disc_range_ratio, 3)),
              ("odometry: median NCC, consecutive frames", lambda s: _cell(s.odometry_ncc, 2)),
              (f"odometry: pairs at NCC >= {OdometryConfig().min_ncc:g} (%)", lambda s: _cell(s.odometry_confident_pct, 0))]
     header = "| statistic | " + " | ".join(s.name for s in columns) + " |"

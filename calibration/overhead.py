@@ -31,10 +31,10 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from calibration import overhead_detect as detect
-from calibration.ball_disc import BALL_DIAMETER_M as BALL_DIAMETERS_M
+from calibration import ball_disc
 from calibration.ball_disc import sphere_range_m
 
-BALL_DIAMETER_M = BALL_DIAMETERS_M["yellow"]
+BALL_DIAMETER_M = ball_disc.BALL_DIAMETER_M["yellow"]
 """The 2019 runs' yellow ball."""
 BALL_CENTER_HEIGHT_M = 0.165
 """models/leader/truck.xml, site ``ball_center``: the ball's plane of a clip without hub labels."""
@@ -165,22 +165,21 @@ def ball_height_over_hubs_m(camera: FloorCamera, ball_px: Sequence[float], hubs_
     """How high the ball's centre stands, from one frame of the truck at rest: the height at which the
     ball's ray (seen at ``ball_px``) stands over the floor point under its wheel hubs' centroid (seen at
     ``hubs_px``, ``hubs_z_m`` up), along the line from the camera's foot to that point (the ball sits
-    over the truck's middle; its 2 cm behind the body's origin is within the labels' few pixels)."""
-    from scipy.optimize import brentq
+    over the truck's middle; its 2 cm behind the body's origin is within the labels' few pixels).
 
+    A ray's floor point moves linearly with the plane's height, so two heights give the one where the
+    ball's ray is over the hubs' point."""
     ground = camera.to_floor(np.array([hubs_px], float), hubs_z_m)[0]
     if not np.all(np.isfinite(ground)):
         raise ValueError(f"labels.truck_hubs_px {list(hubs_px)}: above the horizon")
     away = ground / np.linalg.norm(ground)
-
-    def beyond_hubs_m(z_m: float) -> float:
-        return float((camera.to_floor(np.array([ball_px], float), z_m)[0] - ground) @ away)
-
-    low, high = -0.5, camera.height_m - 0.05
-    if not beyond_hubs_m(low) * beyond_hubs_m(high) < 0:
+    low_m, high_m = 0.0, camera.height_m / 2.0
+    low, high = ((camera.to_floor(np.array([ball_px], float), z)[0] - ground) @ away for z in (low_m, high_m))
+    height_m = low_m + (high_m - low_m) * low / (low - high) if np.isfinite(low - high) and low != high else math.nan
+    if not 0.0 < height_m < camera.height_m:
         raise ValueError(f"labels.ball_over_hubs_px {list(ball_px)}: its ray stands over the hubs at no height "
-                         f"below the camera")
-    return float(brentq(beyond_hubs_m, low, high, xtol=1e-6))
+                         f"between the floor and the camera")
+    return float(height_m)
 
 
 # ---------------------------------------------------------------- lengths that are not the ball

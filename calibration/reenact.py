@@ -147,17 +147,19 @@ def _raised_spans(t_s: np.ndarray, raised: np.ndarray) -> tuple[tuple[float, flo
     return tuple((float(a), float(b)) for a, b, up in zip(t_s, ends, raised) if up)
 
 
-def logged_range_scale(run: RecordedRun, perception: PerceptionParams, given: Optional[float] = None) -> RangeScale:
-    """How far the ball was over the logged range: ``given``, else measured on the run's frames
+RANGE_SCALE_BOUNDS = (0.1, 10.0)
+"""The range scales a re-enactment takes."""
+
+
+def logged_range_scale(run: RecordedRun, range_m: np.ndarray, perception: PerceptionParams,
+                       given: Optional[float] = None) -> RangeScale:
+    """How far the ball was over the logged ``range_m``: ``given``, else measured on the run's frames
     (``calibration.ball_disc``), else 1 (a run folder without frames)."""
     if given is not None:
-        if not 0.1 <= given <= 10.0 or not math.isfinite(given):
-            raise ValueError(f"range scale: must be in [0.1, 10], got {given!r}")
         return RangeScale(float(given), 0, "given")
     if run.camera is None:
         return RangeScale(1.0, 0, "no frames")
-    return range_scale(run.camera, np.asarray(run.log.get("range_m", np.full(run.n_frames, np.nan)), float),
-                       perception)
+    return range_scale(run.camera, range_m, perception)
 
 
 def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_name: Optional[str] = None,
@@ -177,6 +179,13 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
     visible = np.asarray(run.log["visible"], bool)
     start = START
     scale = None
+    if range_scale_given is not None:
+        low, high = RANGE_SCALE_BOUNDS
+        if not low <= range_scale_given <= high:  # NaN fails too
+            raise ValueError(f"range scale: must be in [{low:g}, {high:g}], got {range_scale_given!r}")
+        if leader_path_csv is not None or summary is not None:
+            raise ValueError("range scale: only a truck path rebuilt from the log takes it (not a twin-made run's "
+                             "own truth, nor --leader-path)")
     if summary is not None and leader_path_csv is None:
         path, path_source = _truth_path(run), "truth"
         start = _recorded_start(summary)
@@ -194,7 +203,7 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
             path, path_source = read_leader_path(leader_path_csv), "file"
         else:
             hidden = np.array([any(a <= t < b for a, b in sheet) for t in t_s], bool)
-            scale = logged_range_scale(run, params.perception, range_scale_given)
+            scale = logged_range_scale(run, range_m, params.perception, range_scale_given)
             path = reconstruct(t_s, drive.camera_x_m, drive.camera_y_m, yaw, visible, scale.scale * range_m, angle_deg,
                                ahead,
                                view_deg=image_azimuths_deg(params.perception), hidden=hidden)

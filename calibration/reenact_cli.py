@@ -35,7 +35,7 @@ def _span_text(spans: list) -> str:
 
 def _scale_text(scale) -> str:
     """The range scale and where it came from (``calibration.ball_disc.RangeScale``)."""
-    why = {"frames": f"the ball's half-peak disc over {scale.frames} of the run's frames",
+    why = {"frames": f"the ball's disc over {scale.frames} of the run's frames",
            "given": "--range-scale", "no frames": "the run has no frames to measure it on",
            "few frames": f"{scale.frames} frame(s) with a disc: too few to measure it"}[scale.source]
     return f"{scale.scale:.3f} ({why})"

@@ -33,7 +33,9 @@ def from_run(run_dir: str | Path, name: str, description: str) -> Scenario:
     base = reenactment.scenario
     return Scenario(name=name, description=description, duration_s=base.duration_s, leader_start=base.leader_start,
                     segments=(), sheet_raised_s=base.sheet_raised_s, leader_path=base.leader_path,
-                    start=base.follower_start, source=f"run {Path(run_dir).resolve().name}")
+                    start=base.follower_start,
+                    source=f"run {Path(run_dir).resolve().name}, the logged range x {reenactment.range_scale.scale:.3f} "
+                           f"({reenactment.range_scale.source})")
 
 
 def _circle_table(tables: dict[str, Any]) -> tuple[float, float, float]:

@@ -26,9 +26,13 @@ def test_domain_gap_statistics_of_frames_worked_by_hand():
     assert stats.area_px_by_range[bin_07] == 16 and math.isnan(stats.area_px_by_range[0])
     assert stats.paper_range_ratio == pytest.approx(0.59 / math.sqrt(100 * 16 / 4800) / 0.7)
     assert stats.flown_range_ratio == pytest.approx(0.5927 / math.sqrt(100 * 16 / 4800) / 0.7)
-    # the 4x4 block at half the peak: a disc of 16 px, 2 sqrt(16 / pi) across, 0.07 m at f = 40 / tan(24.75 deg)
-    focal = 40 / math.tan(math.radians(0.49489 * 50))
-    disc_m = 0.035 / math.sin(math.atan(math.sqrt(16 / math.pi) / focal))
+    # the 4x4 block above half the peak (its grey background scores 0): a disc of 16 px, 2 sqrt(16 / pi) across,
+    # centred 8.1 px left of the axis of the pinhole whose image spans -29.18 to +20.31 deg (Eq. 13, flown2019)
+    left, right = math.radians(29.1764), math.radians(49.489 - 29.1764)
+    focal = 80 / (math.tan(left) + math.tan(right))
+    off_axis = math.atan((focal * math.tan(left) - 40.0) / focal)
+    diameter_px = 2 * math.sqrt(16 / math.pi) * math.cos(off_axis) ** 1.5  # its image grew by 1 / cos^3
+    disc_m = 0.035 / math.sin(math.atan(diameter_px / 2 / focal))
     assert stats.disc_range_ratio == pytest.approx(disc_m / 0.7)
     assert stats.odometry_ncc == pytest.approx(1.0) and stats.odometry_confident_pct == 100.0
     text = table([stats])
@@ -56,5 +60,5 @@ def test_domain_gap_of_a_recorded_run_is_the_cars_ball(real_runs):
     assert 120 <= r <= 150 and 145 <= g <= 175 and 11 <= b <= 16
     assert 88 <= stats.image_mean <= 118
     assert 1.15 <= stats.paper_range_ratio <= 1.20
-    assert 0.98 <= stats.flown_range_ratio <= 1.05 and 1.10 <= stats.disc_range_ratio <= 1.22  # 1.022, 1.164
+    assert 0.98 <= stats.flown_range_ratio <= 1.05 and 1.10 <= stats.disc_range_ratio <= 1.22  # 1.022, 1.205
     assert stats.ball_green_slope == pytest.approx(0.114, abs=0.001)  # the car's own mask: 0.120

@@ -62,14 +62,14 @@ def test_the_2019_left_turn_re_enacted_from_its_log(real_runs, tmp_path, capsys)
     assert main(["reenact", str(real_runs / "leftTurnKalman"), "--out", str(out), "--quiet"]) == 0
     printed = capsys.readouterr().out
     assert "filter on" in printed and "truck path from the log" in printed
-    assert "ball placed at the logged range x 1.16" in printed and "65 of the run's frames" in printed
+    assert "ball placed at the logged range x 1.20" in printed and "65 of the run's frames" in printed
     summary = json.loads((out / "reenact.json").read_text())
     assert summary["range_scale_source"] == "frames" and 1.10 <= summary["range_scale"] <= 1.22
     assert summary["leader_path"] == "log" and summary["sheet_raised_s"] == []  # the truck left the view: no sheet
     assert summary["frames"] == 91 and summary["real_blind_spans"][0][0] == 4.33
     # measured 2026-12-15 (the model fitted to the runs, the textured room, the exposure's ceiling): 96.7 %;
-    # the twin goes blind at 4.58 s for 2.02 s (real 4.33 s for 2.38 s); range RMS 0.064 m with the ball at
-    # 1.164 x the logged range (0.130 m at 1.0), duty RMS 0.036 / 0.026
+    # the twin goes blind at 4.58 s for 2.02 s (real 4.33 s for 2.38 s); range RMS 0.050 m with the ball at
+    # 1.205 x the logged range (0.130 m at 1.0), duty RMS 0.024 / 0.017
     assert summary["visibility_agreement"] >= 0.95
     assert summary["rms_range_m"] <= 0.10
     assert len(summary["twin_blind_spans"]) == 1  # and finds it again
@@ -94,8 +94,10 @@ def test_the_range_scale_given_places_the_ball_at_that_multiple_of_the_logged_ra
         x, y, yaw = path.x_m[first], path.y_m[first], np.radians(path.yaw_deg[first])
         return np.hypot(x + ahead * np.cos(yaw) - drive.camera_x_m[first], y + ahead * np.sin(yaw) - drive.camera_y_m[first])
     assert ball_range(scaled.scenario.leader_path) / ball_range(as_logged.scenario.leader_path) == pytest.approx(1.2, rel=0.03)
-    with pytest.raises(ValueError, match="range scale"):
+    with pytest.raises(ValueError, match="range scale: must be in"):
         prepare(ltk, range_scale_given=0.0)
+    with pytest.raises(ValueError, match="only a truck path rebuilt from the log"):
+        prepare(ltk, range_scale_given=1.0, leader_path_csv="given.csv")
 
 
 def test_the_2019_obscuration_gets_the_sheet_over_its_blind_spans(real_runs, tmp_path):

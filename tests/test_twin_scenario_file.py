@@ -21,7 +21,8 @@ def test_the_2019_scenarios_are_listed_beside_the_invented_ones(capsys):
     assert "left-turn-2019" in capsys.readouterr().out
     for name in RUNS_2019:
         scenario = get_scenario(name)
-        assert scenario.source == f"run {RUNS_2019[name]}" and scenario.segments == ()
+        assert scenario.source.startswith(f"run {RUNS_2019[name]}, the logged range x 1.") and scenario.segments == ()
+        assert scenario.source.endswith(" (frames)")  # the range scale measured on the run's frames
         path = scenario.leader_path
         assert scenario.duration_s == path.t_s[-1] and tuple(scenario.leader_start) == path.pose_at(0.0)
 
