@@ -6,9 +6,9 @@ disc. Eq. 14's alpha_r (0.59 m / sqrt(%)) was measured with the report's mask, w
 alpha) holds more of a ball that the lens and the pixels blur and the light shades, and with the
 same alpha_r reads short. The edge of a blurred uniform disc lies half way from its background's
 score to its peak (``DISC_LEVEL``) for any symmetric blur narrower than the disc, so the connected
-pixels above that level are the disc. Its equivalent diameter,
-the pinhole focal length of Eq. 13's azimuth span and the ball's diameter give the range: a sphere
-of radius r at range D subtends 2 asin(r / D).
+pixels above that level are the disc. Its equivalent diameter (off the optical axis taken back by
+the growth of a sphere's image there), the pinhole of Eq. 13's image edges and the ball's diameter
+give the range: a sphere of radius r at range D subtends 2 asin(r / D).
 
 ``range_scale`` holds a run's logged ranges against these: the median of disc range over logged
 range over the frames that saw the ball (the 2019 car ran the report's alpha_r with a looser mask,

@@ -10,6 +10,10 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from calibration.ball_disc import RangeScale
 
 
 def _seed(text: str) -> int:
@@ -33,7 +37,7 @@ def _span_text(spans: list) -> str:
     return ", ".join(f"{start:.2f} s for {length:.2f} s" for start, length in spans) or "none"
 
 
-def _scale_text(scale) -> str:
+def _scale_text(scale: RangeScale) -> str:
     """The range scale and where it came from (``calibration.ball_disc.RangeScale``)."""
     why = {"frames": f"the ball's disc over {scale.frames} of the run's frames",
            "given": "--range-scale", "no frames": "the run has no frames to measure it on",
