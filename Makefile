@@ -1,19 +1,31 @@
-# make run   - set everything up, run the default headless scenario into out/
-# make test  - set everything up, run the test suite
-# make bench - set everything up, print the benchmark tables
-# make golden - rewrite tests/data/golden/ after a deliberate change of physics or rendering
+# make run         - set everything up from the lock, run the default headless scenario into out/
+# make test        - set everything up from the lock, lint, run the test suite
+# make bench       - set everything up, print the benchmark tables (and write them to out/bench/)
+# make golden      - rewrite tests/data/golden/ after a deliberate change of physics or rendering
+# make lock        - refresh uv.lock (and deploy/requirements-car.txt) to the newest versions pyproject allows
+# make test-latest - the suite in .venv-latest, against the newest versions pyproject allows (not the lock)
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
+EXTRAS := --extra twin --extra test --extra env --extra docs
+UV_VERSION := 0.13.15
+TOOLS := .tools
+UV := $(TOOLS)/bin/uv
+# uv installs the lock into .venv with this machine's Python; it never downloads an interpreter.
+export UV_PYTHON_DOWNLOADS := never
+export UV_PROJECT_ENVIRONMENT := $(VENV)
 
-.PHONY: setup gl run test bench golden clean scenarios
+.PHONY: setup gl browser run test lint bench golden clean scenarios lock test-latest
 
-$(STAMP): pyproject.toml
+$(UV):
 	@test -n "$(PYTHON)" || { echo "make: no python3.11 or python3 on PATH" >&2; exit 1; }
-	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[twin,test]"
+	$(PYTHON) -m venv $(TOOLS)
+	$(TOOLS)/bin/pip install --quiet "uv==$(UV_VERSION)"
+
+$(STAMP): pyproject.toml uv.lock | $(UV)
+	@$(UV) lock --check --python "$(PYTHON)" >/dev/null 2>&1 || { echo "make: uv.lock does not match pyproject.toml: run 'make lock' and commit uv.lock" >&2; exit 1; }
+	$(UV) sync --locked --quiet --python "$(PYTHON)" $(EXTRAS)
 	@touch $(STAMP)
 
 setup: $(STAMP)
@@ -21,25 +33,44 @@ setup: $(STAMP)
 gl: setup
 	@scripts/ensure-gl.sh $(BIN)/python
 
+browser: setup
+	@scripts/ensure-chromium.sh
+
 run: gl
 	$(BIN)/twin run circle --out out --video
 
-test: gl
+lint: setup
+	$(BIN)/ruff check .
+
+test: gl browser lint
 	$(BIN)/python -m pytest
+
+lock: $(UV)
+	$(UV) lock --upgrade --python "$(PYTHON)"
+	$(UV) export --frozen --no-emit-project --extra car --no-header --no-annotate --no-hashes \
+	  | grep -E '^filterpy==' > deploy/requirements-car.txt
+
+# The newest versions the ranges allow, in a venv of their own: what a user who pip-installs gets next month.
+test-latest: $(UV)
+	$(UV) venv --quiet --allow-existing --python "$(PYTHON)" .venv-latest
+	$(UV) pip install --quiet --python .venv-latest/bin/python --upgrade --resolution highest -e ".[twin,test,env,docs]"
+	@scripts/ensure-gl.sh .venv-latest/bin/python
+	@scripts/ensure-chromium.sh
+	FOLLOWER_LATEST=1 .venv-latest/bin/python -m pytest
 
 golden: gl
 	$(BIN)/python -m pytest tests/test_golden_telemetry.py -q --regenerate-golden
 
 bench: gl
-	$(BIN)/python -m controller.bench
-	$(BIN)/python -m twin.bench
-	$(BIN)/python -m twin.sweep_bench
-	$(BIN)/python -m calibration.bench
+	$(BIN)/python -m benchmarks.controller
+	$(BIN)/python -m benchmarks.twin
+	$(BIN)/python -m benchmarks.sweep
+	$(BIN)/python -m benchmarks.calibration
 
 clean:
-	rm -rf $(VENV) out build *.egg-info .pytest_cache .hypothesis
+	rm -rf $(VENV) .venv-latest $(TOOLS) out build *.egg-info .pytest_cache .hypothesis
 
-# the 2019 runs' scenarios in twin/scenario_data, rebuilt from data/ (twin make-scenario)
+# the 2019 runs' scenarios in twin/scenario/scenario_data, rebuilt from data/ (twin make-scenario)
 scenarios: gl
 	$(BIN)/twin make-scenario data/real_runs/leftTurnKalman --name left-turn-2019 \
 	  --description "the 2019 leftTurnKalman run: the truck's U-turn out of view, rebuilt from the car's log"

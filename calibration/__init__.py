@@ -1,1 +1,1 @@
-"""Fits the twin and the controller's motion model to measured values."""
+"""The twin against the real car: fits to measurements (``fit``), recorded runs (``runs``), overhead videos (``overhead``)."""

@@ -4,8 +4,8 @@
     twin list
     twin --help
 
-Each package that has commands exposes ``add_commands(subparsers)`` in a module listed in
-``COMMAND_MODULES`` (a new package adds its line there). Those modules import only argparse
+Each command group is one module here with ``add_commands(subparsers)``, listed in
+``COMMAND_MODULES`` (a new group adds its line there). Those modules import only argparse
 and the like at their top, so ``twin --help`` and ``twin list`` load neither MuJoCo nor
 dm_control; a handler imports what it needs. A command that needs MuJoCo (all but those
 that set ``needs_mujoco=False``) gets it loaded first, so a broken ``MUJOCO_GL`` is one line.
@@ -23,8 +23,8 @@ from typing import Optional, Sequence
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 """128 + SIGINT, what a shell reports for a command stopped by Ctrl-C."""
-COMMAND_MODULES = ("twin.cli", "calibration.cli")
-"""Modules with ``add_commands(subparsers)``, in the order ``twin --help`` lists their commands."""
+COMMAND_MODULES = ("cli.run", "cli.drive", "cli.sweep", "cli.fit", "cli.runs", "cli.overhead")
+"""Modules with ``add_commands(subparsers)``, one per command group, in the order ``twin --help`` lists them."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -38,7 +38,7 @@ def parser() -> argparse.ArgumentParser:
 
 def load_mujoco() -> None:
     """Pick the OpenGL backend, then import MuJoCo; a backend that fails at import is ``NoGLBackend``."""
-    from twin.gl import NoGLBackend, choose_backend
+    from twin.sim.gl import NoGLBackend, choose_backend
 
     choose_backend()
     try:
@@ -71,7 +71,7 @@ def _diverged_line(err: Exception, args: argparse.Namespace) -> Optional[str]:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of ``twin``; returns the exit code."""
     args = parser().parse_args(argv)
-    from twin.gl import NoGLBackend
+    from twin.sim.gl import NoGLBackend
 
     try:
         if getattr(args, "needs_mujoco", True):

@@ -1,6 +1,6 @@
 """The onboard camera's frame size: 80x60 pixels (report Section V), what the controller is tuned for.
 
-The car's camera (``CarParams.camera_width_px``), the twin's (``twin.camera.CameraConfig``, and the
+The car's camera (``CarParams.camera_width_px``), the twin's (``twin.sim.onboard_camera.CameraConfig``, and the
 ``resolution`` of ``models/follower/follower.xml``'s ``onboard`` camera, checked by a test) and a run
 folder without frames all take it from here.
 """

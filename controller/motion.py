@@ -1,7 +1,7 @@
 """Duties -> range and angle rates: the car's motion model of Eq. 5-8.
 
 One home for the model, used by the filter's control vector (``controller.tracker``) and by the
-fits of the constants to logged runs (``calibration.motion_fit``, ``calibration.open_loop``).
+fits of the constants to logged runs (``calibration.fit.motion_fit``, ``calibration.fit.section3_runs``).
 Every function takes scalars or numpy arrays of duties.
 """
 from __future__ import annotations

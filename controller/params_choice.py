@@ -1,7 +1,7 @@
 """Which params a command runs with: ``--params``, ``--preset`` and a run folder's own ``params.toml``.
 
 ``--params FILE`` means the same on every command (``twin run``, ``twin calibrate``,
-``twin replay-duties``, ``twin reenact``, ``follower-car run``, ``python -m controller.replay`` ...):
+``twin replay-duties``, ``twin reenact``, ``follower-car run``, ``follower-replay`` ...):
 FILE's tables on top of its own ``preset =`` line when it has one, else on top of ``--preset``,
 else of the command's default preset. Without ``--params``: ``--preset``; else, for a command that
 reads a run folder, the folder's own ``params.toml``; else the default preset.

@@ -1,8 +1,6 @@
 """Run the whole controller over a recorded run and say how far it is from the recorded log.
 
-    python -m controller.replay RUN_DIR [--preset P] [--params FILE]
-                                [--no-kalman] [--from-log] [--out OUT.csv]
-
+``follower-replay RUN_DIR`` (``cli.replay``) prints ``format_comparison(compare(replay(...)))``.
 Without ``--from-log`` every frame of ``frames.npz`` goes through ``Follower.step``
 (detection, filter, law), one frame in memory at a time. With it, the log's own
 measurements (visible, range_m, angle_deg, area_px, t_s) feed the filter and the law, to
@@ -13,20 +11,17 @@ check those in isolation, and no frame is read. The params are the run's own
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import sys
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Optional, Sequence
+from typing import Optional
 
 import numpy as np
 
 from controller.follower import Follower
 from controller.params import Params
 from controller.perception import Detection, measurement, not_visible
-from controller.runlog import PARAMS_NAME, RecordedRun, load_run
-from controller.telemetry import TelemetryRecord, TelemetryWriter, records_to_columns
+from controller.runlog import RecordedRun
+from controller.telemetry import TelemetryRecord, records_to_columns
 
 DEFAULT_PRESET = "flown2019"
 """The params of a folder without ``params.toml``: the 2019 car's runs have none."""
@@ -164,44 +159,3 @@ def format_comparison(c: Comparison) -> str:
     lines.append(f"{'column':<14}{'rows':>6}{'max |diff|':>13}{'median |diff|':>15}")
     lines += [f"{d.column:<14}{d.rows:>6}{d.max_abs:>13.4f}{d.median_abs:>15.4f}" for d in c.columns]
     return "\n".join(lines)
-
-
-def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="python -m controller.replay", description=__doc__.split("\n\n")[0])
-    ap.add_argument("run_dir", help="folder with frames.npz and telemetry.csv")
-    ap.add_argument("--preset", help=f"parameter preset (paper, flown2019); default: the run's own {PARAMS_NAME}, "
-                                     f"else {DEFAULT_PRESET}")
-    ap.add_argument("--params", help=f"TOML params file on top of its own preset line, else of --preset, else of "
-                                     f"{DEFAULT_PRESET} (replaces the run's {PARAMS_NAME})")
-    ap.add_argument("--no-kalman", action="store_true", help="replay with the filter off")
-    ap.add_argument("--from-log", action="store_true", help="feed the logged measurements instead of detecting")
-    ap.add_argument("--out", help="write the replayed telemetry CSV here")
-    return ap
-
-
-def main(argv: Optional[Sequence[str]] = None) -> int:
-    from controller.car.config import choose_checked  # only the command checks [car]; importing replay loads no car
-
-    args = _parser().parse_args(argv)
-    try:
-        run = load_run(args.run_dir)
-        choice, _ = choose_checked(args.params, args.preset, DEFAULT_PRESET, recorded=run.path / PARAMS_NAME)
-        params, source_of_params = choice.params, f"params: {choice.source}"
-        rp = replay(run, params, kalman=False if args.no_kalman else None, from_log=args.from_log)
-    except ValueError as err:
-        print(f"replay: {err}", file=sys.stderr)
-        return 2
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        with TelemetryWriter(args.out, flush_every_row=False) as writer:
-            for record in rp.records:
-                writer.write(record)
-    source = "logged measurements" if args.from_log else "detection on frames.npz"
-    print(f"replay of {run.path} ({source}, filter {'on' if rp.kalman_on else 'off'})")
-    print(source_of_params)
-    print(format_comparison(compare(rp)))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

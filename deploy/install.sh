@@ -8,8 +8,10 @@
 # What it does (idempotent, safe to run again after a git pull):
 #   1. apt: numpy, scipy, OpenCV, picamera2, gpiozero, lgpio from Raspberry Pi OS, and polkitd;
 #   2. a system user "follower" in the gpio and video groups, no login shell;
-#   3. a virtualenv /opt/follower-car/venv that sees those apt packages, with filterpy and this
-#      repository pip-installed --no-deps (nothing else: never MuJoCo, never matplotlib);
+#   3. a virtualenv /opt/follower-car/venv that sees those apt packages, with filterpy at the version
+#      of deploy/requirements-car.txt (exported from uv.lock by 'make lock': the version the suite ran)
+#      and this repository pip-installed --no-deps (nothing else: never MuJoCo, never matplotlib);
+#      numpy, scipy and OpenCV are the Raspberry Pi OS release's own (its picamera2 is built on them);
 #   4. /etc/follower-car/params.toml (kept if present), the unit, the polkit rule for poweroff;
 #   5. systemctl enable follower-car.
 set -euo pipefail
@@ -43,8 +45,8 @@ fi
 echo "== virtualenv $VENV"
 install -d "$PREFIX"
 [[ -x "$VENV/bin/python" ]] || python3 -m venv --system-site-packages "$VENV"
-# filterpy's metadata asks for matplotlib, which the controller never imports.
-"$VENV/bin/pip" install --no-deps "filterpy==1.4.5"
+# The locked filterpy; its metadata asks for matplotlib, which the controller never imports.
+"$VENV/bin/pip" install --no-deps --require-virtualenv -r "$REPO/deploy/requirements-car.txt"
 # numpy comes from apt, filterpy from the line above; the twin's extras are not installed.
 "$VENV/bin/pip" install --no-deps "$REPO"
 "$VENV/bin/python" - <<'PY'

@@ -1,7 +1,7 @@
 <mujoco model="scene">
   <!-- A ready scene for people: python -m mujoco.viewer --mjcf models/scene.xml
        The room (with the world's options, lights and floor), the follower on its free joint and
-       the truck on a mocap body, at the start of the `circle` scenario. Names match twin.world's
+       the truck on a mocap body, at the start of the `circle` scenario. Names match twin.sim.world's
        composition ("follower/...", "truck/..."); the twin composes the same three files itself. -->
   <include file="arena/room.xml"/>
 

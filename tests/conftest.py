@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from twin.gl import choose_backend
+from twin.sim.gl import choose_backend
 
 choose_backend()  # before any test module imports MuJoCo
 

@@ -1,14 +1,14 @@
-"""twin/aggregate.py, twin/claims.py, twin/results.py, twin/outcomes.py: the numbers a sweep reports."""
+"""twin/sweep/aggregate.py, twin/sweep/claim_check.py, twin/sweep/results.py, twin/run_outcomes.py: the numbers a sweep reports."""
 import math
 
 import numpy as np
 import pyarrow as pa
 import pytest
 
-from twin.aggregate import bootstrap_mean, group, newcombe, wilson, write_summary
-from twin.claims import check_claims, write_claims
-from twin.outcomes import BUMP_DISTANCE_M, outcomes
-from twin.results import ResultsStore, columns_for, reproducible
+from twin.sweep.aggregate import bootstrap_mean, group, newcombe, wilson, write_summary
+from twin.sweep.claim_check import check_claims, write_claims
+from twin.run_outcomes import BUMP_DISTANCE_M, outcomes
+from twin.sweep.results import ResultsStore, columns_for, reproducible
 
 
 def test_wilson_matches_hand_worked_intervals():

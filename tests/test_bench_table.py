@@ -1,5 +1,5 @@
-"""twin/bench_table.py: the one row format of the benchmarks' tables (twin, sweep and calibration benches)."""
-from twin.bench_table import WIDTHS, table_head, table_row
+"""benchmarks/table.py: the one row format of the benchmarks' tables (twin, sweep and calibration benches)."""
+from benchmarks.table import WIDTHS, table_head, table_row
 
 
 def test_rows_line_up_under_the_head_and_long_cells_are_kept_whole():
@@ -17,9 +17,9 @@ def test_rows_line_up_under_the_head_and_long_cells_are_kept_whole():
 def test_the_benches_share_it():
     import inspect
 
-    import calibration.bench
-    import twin.bench
-    import twin.sweep_bench
+    import benchmarks.calibration
+    import benchmarks.twin
+    import benchmarks.sweep
 
-    for bench in (twin.bench, twin.sweep_bench, calibration.bench):
+    for bench in (benchmarks.twin, benchmarks.sweep, benchmarks.calibration):
         assert bench.table_row is table_row and "_row(" not in inspect.getsource(bench).replace("table_row(", "")

@@ -1,12 +1,12 @@
-"""calibration/ball_disc.py: the ball's range from its disc at half the peak, whatever the blur."""
+"""calibration/runs/ball_disc.py: the ball's range from its disc at half the peak, whatever the blur."""
 import math
 
 import cv2
 import numpy as np
 import pytest
 
-from calibration.ball_disc import RangeScale, disc_range_m, range_scale, sphere_range_m
-from calibration.odometry import CameraGeometry
+from calibration.runs.ball_disc import RangeScale, disc_range_m, range_scale, sphere_range_m
+from calibration.runs.odometry import CameraGeometry
 from controller.params import preset
 from controller.perception import detect
 from controller.runlog import load_run

@@ -1,4 +1,4 @@
-"""calibration/calibrate.py and table.py: the Section III calibration meets every target the measurements allow;
+"""calibration/fit/calibrate.py and table.py: the Section III calibration meets every target the measurements allow;
 with the recorded runs the fit meets the runs and the spins from rest pull apart (a measured conflict)."""
 import dataclasses
 import json
@@ -8,25 +8,25 @@ import pytest
 
 import calibration as calibration_package
 
-from calibration.calibrate import MAX_EVALUATIONS, calibrate, write_params_file, write_report
-from calibration.measurements import load_measurements
-from calibration.table import Row, format_table
+from calibration.fit.calibrate import MAX_EVALUATIONS, calibrate, write_params_file, write_report
+from calibration.fit.measurements import load_measurements
+from calibration.fit.target_table import Row, format_table
 from controller.params import load_params, preset
-from twin.chassis_params import load_chassis, model_chassis
+from twin.sim.chassis_params import load_chassis, model_chassis
 
 RULED_OUT = {
     "s_d, Eq. 5 (fitted to the twin's unequal-duty runs)": "cap s_d at 0.735",
     "yellow ball at 1 m": "puts it at 0.348 %",
 }
-"""Rows the report's own numbers rule out (calibration/consistency.py), with what their note says."""
+"""Rows the report's own numbers rule out (calibration/fit/consistency.py), with what their note says."""
 
 
-SECTION3 = Path(calibration_package.__file__).with_name("twin_section3.toml")
+SECTION3 = Path(calibration_package.__file__).parent / "fit" / "twin_section3.toml"
 
 
 @pytest.fixture(scope="module")
 def calibration():
-    """Section III alone (`twin calibrate --no-runs`) from its own fit, calibration/twin_section3.toml."""
+    """Section III alone (`twin calibrate --no-runs`) from its own fit, calibration/fit/twin_section3.toml."""
     return calibrate(dataclasses.replace(load_measurements(), run=()), preset("paper"), load_chassis(SECTION3))
 
 

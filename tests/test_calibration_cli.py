@@ -1,15 +1,15 @@
-"""calibration/cli.py: `twin calibrate`, `twin camera-fit` and `twin motion-fit`."""
+"""cli/fit.py: `twin calibrate`, `twin camera-fit` and `twin motion-fit`."""
 import json
 from pathlib import Path
 
 import pytest
 
-from calibration.camera_fit import write_labelled
-from calibration.cli import add_commands
-from calibration.measurements import DEFAULT_MEASUREMENTS
-from calibration.twin_camera import BallRenders
+from calibration.fit.camera_fit import write_labelled
+from cli.fit import add_commands
+from calibration.fit.measurements import DEFAULT_MEASUREMENTS
+from calibration.fit.ball_renders import BallRenders
 from controller.params import load_params, preset
-from twin.chassis_params import load_chassis, model_chassis
+from twin.sim.chassis_params import load_chassis, model_chassis
 from tests.cli_support import printed_value, run_command
 
 
@@ -115,7 +115,7 @@ def test_camera_fit_from_a_folder_writes_the_constants(tmp_path, capsys):
 
 def test_motion_fit_from_logged_runs(tmp_path, capsys):
     from twin.run import RunConfig, run
-    from twin.scenarios import get_scenario
+    from twin.scenario.catalog import get_scenario
 
     run(RunConfig(get_scenario("circle"), preset("paper"), duration_s=8.0), tmp_path / "circle")
     out = tmp_path / "params.toml"

@@ -1,14 +1,14 @@
-"""calibration/consistency.py: the bounds the report's own numbers set, by hand and on the twin."""
+"""calibration/fit/consistency.py: the bounds the report's own numbers set, by hand and on the twin."""
 import dataclasses
 import math
 
 import pytest
 
-from calibration.consistency import (speed_decay_ceiling, speed_decay_conflict, yellow_area_at_1m_pct,
+from calibration.fit.consistency import (speed_decay_ceiling, speed_decay_conflict, yellow_area_at_1m_pct,
                                      yellow_area_conflict)
-from calibration.measurements import Straight, load_measurements
-from calibration.open_loop import TwinFloor
-from twin.chassis_params import model_chassis
+from calibration.fit.measurements import Straight, load_measurements
+from calibration.fit.section3_runs import TwinFloor
+from twin.sim.chassis_params import model_chassis
 
 REPORT = load_measurements()
 

@@ -1,10 +1,10 @@
-"""calibration/domain_gap.py: the twin's frames against the recorded runs' (make bench's table)."""
+"""calibration/runs/domain_gap.py: the twin's frames against the recorded runs' (make bench's table)."""
 import math
 
 import numpy as np
 import pytest
 
-from calibration.domain_gap import frame_stats, table
+from calibration.runs.domain_gap import frame_stats, table
 
 
 def test_domain_gap_statistics_of_frames_worked_by_hand():
@@ -40,7 +40,7 @@ def test_domain_gap_statistics_of_frames_worked_by_hand():
 
 
 def test_domain_gap_refuses_a_bad_run_folder_in_one_line(tmp_path, capsys):
-    from calibration.domain_gap import main
+    from calibration.runs.domain_gap import main
 
     (tmp_path / "run").mkdir()
     assert main([str(tmp_path / "nowhere")]) == 2
@@ -53,7 +53,7 @@ def test_domain_gap_refuses_a_bad_run_folder_in_one_line(tmp_path, capsys):
 def test_domain_gap_of_a_recorded_run_is_the_cars_ball(real_runs):
     """leftTurnKalman: the real runs' ranges (ball 120-150, 145-175, 11-16; image mean 88-118), and the
     report's `paper` mask reading 15-20 % long on the real ball (the car's own mask reads its range)."""
-    from calibration.domain_gap import run_stats
+    from calibration.runs.domain_gap import run_stats
 
     stats = run_stats(real_runs / "leftTurnKalman")
     r, g, b = stats.ball_rgb

@@ -1,12 +1,12 @@
-"""calibration/camera_fit.py and motion_fit.py recover known constants."""
+"""calibration/fit/camera_fit.py and motion_fit.py recover known constants."""
 import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from calibration.camera_fit import BallSighting, fit_camera, fit_camera_folder
-from calibration.motion_fit import fit_motion, motion_rows
+from calibration.fit.camera_fit import BallSighting, fit_camera, fit_camera_folder
+from calibration.fit.motion_fit import fit_motion, motion_rows
 from controller.params import MotionParams, TrackerParams, preset
 from controller.motion import control_vector, rates
 from controller.tracker import Tracker

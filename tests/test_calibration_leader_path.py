@@ -1,10 +1,10 @@
-"""calibration/leader_path.py: the truck's path from sightings, checked on paths of known geometry."""
+"""calibration/runs/leader_path_rebuild.py: the truck's path from sightings, checked on paths of known geometry."""
 import math
 
 import numpy as np
 import pytest
 
-from calibration.leader_path import arc, reconstruct, sightings
+from calibration.runs.leader_path_rebuild import arc, reconstruct, sightings
 
 
 def test_sightings_put_the_ball_where_eq2_says():

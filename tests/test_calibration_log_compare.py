@@ -1,10 +1,10 @@
-"""calibration/log_compare.py: frame-by-frame comparison of two logs, on hand-made logs and a real run."""
+"""calibration/runs/log_compare.py: frame-by-frame comparison of two logs, on hand-made logs and a real run."""
 import math
 
 import numpy as np
 import pytest
 
-from calibration.log_compare import compare_logs
+from calibration.runs.log_compare import compare_logs
 from controller.runlog import load_run
 
 

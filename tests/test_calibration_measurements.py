@@ -1,9 +1,9 @@
-"""calibration/measurements.py: the default set is the report's, bad files are refused by name."""
+"""calibration/fit/measurements.py: the default set is the report's, bad files are refused by name."""
 import tomllib
 
 import pytest
 
-from calibration.measurements import DEFAULT_MEASUREMENTS, load_measurements, measurements_from_dict
+from calibration.fit.measurements import DEFAULT_MEASUREMENTS, load_measurements, measurements_from_dict
 
 
 def test_default_set_is_the_reports_section_iii():
@@ -18,7 +18,7 @@ def test_default_set_is_the_reports_section_iii():
 def test_default_runs_are_the_shipped_2019_runs_relative_to_the_file():
     runs = load_measurements().run
     assert [(r.path.parent.resolve(), r.path.name) for r in runs] == [
-        (DEFAULT_MEASUREMENTS.parent.parent / "data" / "real_runs", name)
+        (DEFAULT_MEASUREMENTS.parents[2] / "data" / "real_runs", name)
         for name in ("leftTurnKalman", "sporadicObscurationNoKalman")]
     assert all((r.path / "telemetry.csv").is_file() and r.sigma_dps == 20.0 for r in runs)
 
@@ -75,7 +75,7 @@ def test_every_entry_declares_its_unit_bound_and_equation():
     """Measurements are checked by the same metadata loop as the controller's params (controller.fields)."""
     import dataclasses
 
-    from calibration.measurements import Measurements
+    from calibration.fit.measurements import Measurements
 
     m = load_measurements()
     for table in dataclasses.fields(Measurements):

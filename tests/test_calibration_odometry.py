@@ -1,16 +1,16 @@
-"""calibration/odometry.py: yaw rate from onboard frames, against known rotations."""
+"""calibration/runs/odometry.py: yaw rate from onboard frames, against known rotations."""
 import math
 
 import cv2
 import numpy as np
 import pytest
 
-from twin.drive_cli import DRIVE_STARTS
-from calibration.odometry import CameraGeometry, OdometryConfig, estimate_yaw
-from calibration.replay_duties import drive_logged_duties
+from cli.drive import DRIVE_STARTS
+from calibration.runs.odometry import CameraGeometry, OdometryConfig, estimate_yaw
+from calibration.runs.replay_duties import drive_logged_duties
 from controller.params import PerceptionParams
-from twin.camera_config import CameraConfig
-from twin.open_loop import ORIGIN
+from twin.sim.camera_config import CameraConfig
+from twin.sim.fixed_duty_motion import ORIGIN
 
 GEOMETRY = CameraGeometry.from_perception(PerceptionParams())
 

@@ -1,4 +1,4 @@
-"""calibration/physics_fit.py: the least-squares fit recovers a twin's parameters from its own runs."""
+"""calibration/fit/physics_fit.py: the least-squares fit recovers a twin's parameters from its own runs."""
 import dataclasses
 from pathlib import Path
 
@@ -6,16 +6,16 @@ import numpy as np
 import pytest
 
 import calibration
-from calibration.measurements import Run, Straight, StraightCorrection, load_measurements
-from calibration.open_loop import TwinFloor, straight_theta0_deg
-from calibration.physics_fit import FITTED, fit_physics, observe, start_duty_of, with_dead_band
-from calibration.run_fit import load_series, series_bins, window_confidence
+from calibration.fit.measurements import Run, Straight, StraightCorrection, load_measurements
+from calibration.fit.section3_runs import TwinFloor, straight_theta0_deg
+from calibration.fit.physics_fit import FITTED, fit_physics, observe, start_duty_of, with_dead_band
+from calibration.fit.run_fit import load_series, series_bins, window_confidence
 from controller.params import preset
-from twin.chassis_params import load_chassis, model_chassis
+from twin.sim.chassis_params import load_chassis, model_chassis
 
 STEERING = preset("paper").steering
 REPORT = dataclasses.replace(load_measurements(), run=())  # Section III alone
-SECTION3 = load_chassis(Path(calibration.__file__).with_name("twin_section3.toml"))
+SECTION3 = load_chassis(Path(calibration.__file__).parent / "fit" / "twin_section3.toml")
 """The Section-III-only fit, the model these tests of the Section III fit were worked out on."""
 
 

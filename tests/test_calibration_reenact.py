@@ -1,4 +1,4 @@
-"""calibration/reenact.py and `twin reenact`: a run re-enacted in closed loop, against its own log."""
+"""calibration/runs/reenact.py and `twin reenact`: a run re-enacted in closed loop, against its own log."""
 import contextlib
 import dataclasses
 import json
@@ -6,12 +6,13 @@ import json
 import numpy as np
 import pytest
 
-from calibration.ball_disc import RangeScale
-from calibration.reenact import obscured_spans, reenact
+from calibration.runs.ball_disc import RangeScale
+from calibration.runs.reenact import obscured_spans, reenact
 from cli import main
 from controller.params import preset
-from twin.run import RunConfig, run_and_write
-from twin.scenarios import get_scenario
+from twin.run import RunConfig
+from twin.viz.run_outputs import run_and_write
+from twin.scenario.catalog import get_scenario
 
 
 def test_only_a_ball_lost_inside_the_image_was_hidden():
@@ -27,7 +28,7 @@ def test_only_a_ball_lost_inside_the_image_was_hidden():
 def test_a_params_file_is_read_once_on_top_of_its_preset_line_else_of_the_runs_default(real_runs, tmp_path,
                                                                                      monkeypatch):
     import controller.tomlfile
-    from calibration.reenact import _settings
+    from calibration.runs.reenact import _settings
     from controller.runlog import load_run
 
     read, reads = controller.tomlfile.read_text_file, []
@@ -83,7 +84,7 @@ def test_the_2019_left_turn_re_enacted_from_its_log(real_runs, tmp_path, capsys)
 
 
 def test_the_range_scale_given_places_the_ball_at_that_multiple_of_the_logged_range(real_runs):
-    from calibration.reenact import ball_ahead_m, prepare
+    from calibration.runs.reenact import ball_ahead_m, prepare
     ltk = real_runs / "leftTurnKalman"
     as_logged, drive = prepare(ltk, range_scale_given=1.0)
     scaled, _ = prepare(ltk, range_scale_given=1.2)
@@ -123,7 +124,7 @@ def test_bad_input_is_one_line(real_runs, tmp_path, capsys, argv, message):
 
 
 def test_claims_count_found_again_among_the_runs_that_lost_the_truck():
-    from calibration.reenact import claims_text
+    from calibration.runs.reenact import claims_text
     rows = [{"kalman": True, "lost_once": lost, "found_again": found, "rms_range_error_m": 0.2}
             for lost, found in ((True, True), (True, True), (True, False), (False, False))]
     rows += [{"kalman": False, "lost_once": True, "found_again": False, "rms_range_error_m": 0.5} for _ in range(4)]
@@ -146,7 +147,7 @@ def test_claims_over_seeds_through_the_command(real_runs, tmp_path, capsys):
 
 def test_a_run_without_frames_places_the_ball_at_the_logged_range(real_runs, tmp_path):
     import shutil
-    from calibration.reenact import prepare
+    from calibration.runs.reenact import prepare
     shutil.copy(real_runs / "sporadicObscurationNoKalman" / "telemetry.csv", tmp_path / "telemetry.csv")
     reenactment, _ = prepare(tmp_path)
     assert reenactment.range_scale == RangeScale(1.0, 0, "no frames")

@@ -1,4 +1,4 @@
-"""calibration/replay_duties.py and `twin replay-duties`: logged duties on the twin, both cameras' yaw rates."""
+"""calibration/runs/replay_duties.py and `twin replay-duties`: logged duties on the twin, both cameras' yaw rates."""
 import csv
 import shutil
 from pathlib import Path
@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 import calibration
-from calibration.replay_duties import BIN_COLUMNS, FRAME_COLUMNS, START, drive_logged_duties, replay_run
+from calibration.runs.replay_duties import BIN_COLUMNS, FRAME_COLUMNS, START, drive_logged_duties, replay_run
 from controller.telemetry import read_telemetry
-from twin.camera_config import CameraConfig
+from twin.sim.camera_config import CameraConfig
 from cli import main
-from twin.chassis_params import load_chassis
+from twin.sim.chassis_params import load_chassis
 
-SECTION3 = Path(calibration.__file__).parent / "twin_section3.toml"
+SECTION3 = Path(calibration.__file__).parent / "fit" / "twin_section3.toml"
 
 
 def _cut_2019_run(real_runs, tmp_path, first: int, last: int):
@@ -102,7 +102,7 @@ def test_bad_run_folders_get_one_line(real_runs, tmp_path, capsys):
 
 def test_the_model_meets_the_pivot_the_section3_fit_misses(real_runs, tmp_path):
     """Frames 30-60 of leftTurnKalman (the approach, then the pivot at 0.26 / 1.0): the Section-III-only fit
-    (calibration/twin_section3.toml, grip 0.34) pivots at more than twice the real rate; the model (fitted
+    (calibration/fit/twin_section3.toml, grip 0.34) pivots at more than twice the real rate; the model (fitted
     to the runs too, grip 0.84) keeps the rolling inner side rolling and meets the run within 15 %."""
     run = _cut_2019_run(real_runs, tmp_path, 30, 60)
     section3 = replay_run(run, physics=load_chassis(SECTION3)).bins
@@ -114,7 +114,7 @@ def test_the_model_meets_the_pivot_the_section3_fit_misses(real_runs, tmp_path):
 
 
 def test_the_verdict_judges_nothing_without_a_bin_of_enough_frames():
-    from calibration.replay_duties import MIN_BIN_FRAMES, bins_verdict
+    from calibration.runs.replay_duties import MIN_BIN_FRAMES, bins_verdict
 
     few = [{"judged": False, "within_true": False}]
     assert bins_verdict(few) == f"target: no duty bin with >= {MIN_BIN_FRAMES} real frames: not judged"

@@ -1,12 +1,12 @@
-"""calibration/twin_camera.py and camera_fit.py: Eq. 13-14 fitted to rendered twin images of known truth."""
+"""calibration/fit/ball_renders.py and camera_fit.py: Eq. 13-14 fitted to rendered twin images of known truth."""
 import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from calibration.camera_fit import fit_camera_folder, fit_labelled, read_labels, write_labelled
-from calibration.twin_camera import ANGLES_DEG, RANGES_M, BallRenders
+from calibration.fit.camera_fit import fit_camera_folder, fit_labelled, read_labels, write_labelled
+from calibration.fit.ball_renders import ANGLES_DEG, RANGES_M, BallRenders
 from controller.params import preset
 
 PERCEPTION = preset("paper").perception

@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from controller.car.config import CarParams, load_config
-from controller.car.main import build_parser
+from cli.car import build_parser
 from controller.params import preset
 from tests.conftest import REPO
 
@@ -75,9 +75,9 @@ def test_the_install_script_takes_the_heavy_packages_from_apt_and_never_mujoco()
         assert package in apt
     pip_lines = [line for line in script.splitlines() if "pip\" install" in line]
     assert pip_lines and all("--no-deps" in line for line in pip_lines)
-    packages = [re.search(r'"([^"$]+)"\s*$', line) for line in pip_lines]
-    pinned = [m.group(1) for m in packages if m]  # the repository itself is "$REPO"
-    assert pinned and all(re.fullmatch(r"[\w.-]+==[\w.]+", name) for name in pinned), pinned
+    assert any('-r "$REPO/deploy/requirements-car.txt"' in line for line in pip_lines)
+    pins = [line.split(";")[0].strip() for line in (DEPLOY / "requirements-car.txt").read_text().splitlines()]
+    assert pins and all(re.fullmatch(r"[\w.-]+==[\w.]+", pin) for pin in pins), pins  # exact versions only
     assert "--system-site-packages" in script
     assert "follower-car.rules" in script and "params.toml" in script
 

@@ -1,4 +1,4 @@
-"""controller/car/main.py: the follower-car command, dry runs against controller.replay, signals, crashes."""
+"""cli/car.py and controller/car/launch.py: the follower-car command, dry runs against controller.replay, signals, crashes."""
 import logging
 import signal
 import subprocess
@@ -8,9 +8,11 @@ import time
 import numpy as np
 import pytest
 
-from controller.car.main import main, shutdown_action
+from cli.car import main
+from cli.replay import main as replay_main
+from controller.car.launch import shutdown_action
 from controller.params import preset
-from controller.replay import main as replay_main, replay
+from controller.replay import replay
 from controller.runlog import load_run
 from controller.telemetry import COLUMNS, read_telemetry
 from tests.conftest import REPO
@@ -37,7 +39,7 @@ def test_dry_run_writes_the_telemetry_controller_replay_computes(real_runs, tmp_
     assert np.abs(ours["duty_right"] - expected["duty_right"]).max() == 0.0
     for column in COLUMNS:
         assert np.array_equal(ours[column], expected[column]), column
-    # The dry run's own folder replays: python -m controller.replay DIR.
+    # The dry run's own folder replays: follower-replay DIR.
     assert np.array_equal(load_run(out).camera, run.camera)
     assert replay_main([str(out)]) == 0
     assert "all 91 frames played" in logs.text
@@ -119,7 +121,7 @@ def test_a_shutdown_command_that_cannot_start_is_logged(logs):
 
 def start_dry_run(source, out):
     """The CLI in its own process, playing ``source`` at its recorded pace, once 10 rows are on disk."""
-    proc = subprocess.Popen([sys.executable, "-m", "controller.car.main", "run", "--dry-run", "--source", str(source),
+    proc = subprocess.Popen([sys.executable, "-m", "cli.car", "run", "--dry-run", "--source", str(source),
                              "--pace", "recorded", "--log", str(out), "--save-frames"],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 20

@@ -148,7 +148,7 @@ def test_recover_refuses_a_fifo_without_blocking(real_runs, tmp_path):
 
 
 def test_recover_command_says_what_is_wrong_in_one_line(real_runs, tmp_path, caplog):
-    from controller.car.main import main
+    from cli.car import main
 
     _crashed(real_runs, tmp_path)
     (tmp_path / "frames.json").unlink()
@@ -171,7 +171,7 @@ def test_a_recording_keeps_the_params_it_was_driven_with(real_runs, tmp_path):
 
 
 def test_a_recording_replays_to_itself_with_its_own_params(real_runs, tmp_path, capsys):
-    from controller.replay import main
+    from cli.replay import main
 
     run = load_run(real_runs / "leftTurnKalman")
     follower = Follower(preset("paper"), kalman=False)   # neither replay's default preset nor its filter

@@ -8,7 +8,7 @@ import pytest
 
 from tests.conftest import REPO
 
-HEAVY = ("mujoco", "dm_control", "cv2", "matplotlib", "scipy", "calibration.calibrate", "twin.physics", "twin.world")
+HEAVY = ("mujoco", "dm_control", "cv2", "matplotlib", "scipy", "calibration.fit.calibrate", "twin.sim.physics", "twin.sim.world")
 """What `twin --help` and `twin list` must not import: MuJoCo, dm_control and the slow libraries."""
 
 CHECK = """
@@ -60,7 +60,7 @@ def test_every_command_module_adds_its_commands():
 
     commands = parser()._subparsers._group_actions[0].choices
     assert {"run", "render", "report", "list", "drive", "calibrate", "camera-fit", "motion-fit"} <= set(commands)
-    assert COMMAND_MODULES[0] == "twin.cli"
+    assert COMMAND_MODULES[0] == "cli.run"
 
 
 def test_no_package_imports_the_command_layer_or_upward():
@@ -79,9 +79,41 @@ def test_no_package_imports_the_command_layer_or_upward():
     assert found == []
 
 
+ROOMS = {"twin.sim": 0, "twin.scenario": 1, "twin": 2, "twin.viz": 3, "twin.sweep": 4,
+         "calibration.runs": 0, "calibration.fit": 1, "calibration.overhead": 1, "calibration": 2}
+"""The floors inside twin/ and calibration/: sim at the bottom, scenario on it, run.py (and the run's summary
+and outcomes, twin/ top level) on both, the views and the sweeps on the run; the fits and the overhead
+video on the analysis of recorded runs. A room imports only rooms below it (none of its own floor)."""
+
+
+def _room(module: str) -> str:
+    """The room of a dotted module name: its subpackage, or the package for a top-level module."""
+    parts = module.split(".")
+    return ".".join(parts[:2]) if ".".join(parts[:2]) in ROOMS else parts[0]
+
+
+def test_the_rooms_of_twin_and_calibration_import_only_downward():
+    """No arrow up between the subpackages, and no two subpackages of one floor importing each other."""
+    import ast
+
+    found = []
+    for package in ("twin", "calibration"):
+        for path in (REPO / package).rglob("*.py"):
+            here = _room(".".join(path.relative_to(REPO).with_suffix("").parts))
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                         else [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else [])
+                for name in names:
+                    there = _room(name)
+                    if there.split(".")[0] == package and there != here and ROOMS[there] >= ROOMS[here]:
+                        found.append(f"{path.relative_to(REPO)}: {name}")
+    assert found == []
+    assert _room("twin.sim.physics") == _room("twin.sim") == "twin.sim" and _room("twin.run") == "twin"
+
+
 def test_run_help_states_the_cameras_own_defaults(capsys):
     from cli import main
-    from twin.camera_config import CameraConfig
+    from twin.sim.camera_config import CameraConfig
 
     with pytest.raises(SystemExit):
         main(["run", "--help"])

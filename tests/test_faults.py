@@ -1,15 +1,15 @@
-"""twin/faults.py: each fault does what it says in a closed-loop run, and shows in telemetry and the plot."""
+"""twin/scenario/faults.py: each fault does what it says in a closed-loop run, and shows in telemetry and the plot."""
 import dataclasses
 
 import numpy as np
 import pytest
 
-from twin.axes import apply_axes
-from twin.camera_config import CameraConfig
-from twin.faults import FAULT_COLUMNS, FaultConfig
-from twin.plots import range_angle_figure
+from twin.sweep.run_axes import apply_axes
+from twin.sim.camera_config import CameraConfig
+from twin.scenario.faults import FAULT_COLUMNS, FaultConfig
+from twin.viz.plots import range_angle_figure
 from twin.run import TRUTH_COLUMNS, RunConfig, run
-from twin.scenarios import get_scenario
+from twin.scenario.catalog import get_scenario
 
 STEADY = CameraConfig(jitter_s=0.0)  # frames every 0.1 s exactly
 

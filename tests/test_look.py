@@ -1,14 +1,14 @@
-"""twin/look.py: the room's light and the ball's colour, written into the compiled model and seen by the camera."""
+"""twin/scenario/room_look.py: the room's light and the ball's colour, written into the compiled model and seen by the camera."""
 import colorsys
 
 import mujoco
 import numpy as np
 import pytest
 
-from twin.camera import CameraConfig, OnboardCamera
-from twin.look import LookConfig, apply_look
-from twin.physics import TwinPhysics
-from twin.scenarios import get_scenario
+from twin.sim.onboard_camera import CameraConfig, OnboardCamera
+from twin.scenario.room_look import LookConfig, apply_look
+from twin.sim.physics import TwinPhysics
+from twin.scenario.catalog import get_scenario
 
 
 @pytest.fixture()

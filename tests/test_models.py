@@ -7,11 +7,12 @@ import pytest
 
 from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
 from models import MODELS_DIR
-from twin.camera_config import CameraConfig
-from twin.scenarios import START_RANGE_M, SCENARIOS, get_scenario
-from twin.chassis_params import model_chassis
-from twin.world import WorldOptions, build_world
-from twin.physics import TwinPhysics
+from twin.sim.camera_config import CameraConfig
+from twin.scenario.catalog import SCENARIOS, get_scenario
+from twin.scenario.scenario_types import START_RANGE_M
+from twin.sim.chassis_params import model_chassis
+from twin.sim.world import WorldOptions, build_world
+from twin.sim.physics import TwinPhysics
 
 MODEL_FILES = ["follower/follower.xml", "leader/truck.xml", "arena/room.xml", "scene.xml"]
 
@@ -147,7 +148,7 @@ def test_scene_xml_names_what_the_twin_composes():
 
 
 def test_scene_xml_starts_where_the_circle_scenario_does():
-    """scene.xml (for people, in the viewer) copies the circle's start; twin/scenarios.py is its home."""
+    """scene.xml (for people, in the viewer) copies the circle's start; twin/scenario/catalog.py is its home."""
     scene = mujoco.MjModel.from_xml_path(str(MODELS_DIR / "scene.xml"))
     circle = get_scenario("circle")
     follower, truck = scene.body("follower/chassis").pos, scene.body("truck/").pos

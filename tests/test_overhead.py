@@ -1,4 +1,4 @@
-"""calibration/overhead.py: the floor camera's round trip, the ball-based fit, the circle fit, the motion start."""
+"""calibration/overhead/tracks.py: the floor camera's round trip, the ball-based fit, the circle fit, the motion start."""
 from __future__ import annotations
 
 import dataclasses
@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from calibration import overhead as ov
+from calibration.overhead import tracks as ov
 
 CAMERA = ov.FloorCamera(focal_px=1100.0, height_m=0.32, pitch_deg=6.0)
 

@@ -7,8 +7,8 @@ import cv2
 import numpy as np
 import pytest
 
-from calibration import overhead as ov
-from calibration.overhead_cmd import add_command
+from calibration.overhead import tracks as ov
+from cli.overhead import add_commands
 
 CAMERA = ov.FloorCamera(focal_px=1030.0, height_m=0.65, pitch_deg=20.0)
 FRAMES = 24
@@ -37,7 +37,7 @@ def _write_clip(path) -> None:
 
 def _run(*argv: str) -> int:
     parser = argparse.ArgumentParser(prog="twin")
-    add_command(parser.add_subparsers(dest="command", required=True))
+    add_commands(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(list(argv))
     return args.handler(args)
 

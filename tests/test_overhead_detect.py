@@ -1,4 +1,4 @@
-"""calibration/overhead_detect.py on crops of the 2019 overhead videos (96 x 96 px, centres and sizes checked by eye)."""
+"""calibration/overhead/detection.py on crops of the 2019 overhead videos (96 x 96 px, centres and sizes checked by eye)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 import pytest
 
-from calibration import overhead_detect as detect
+from calibration.overhead import detection as detect
 
 CROPS = Path(__file__).parent / "data" / "overhead"
 

@@ -1,9 +1,9 @@
-"""twin/plots.py: the figure's axes, labels and series, checked through matplotlib's objects."""
+"""twin/viz/plots.py: the figure's axes, labels and series, checked through matplotlib's objects."""
 import numpy as np
 from matplotlib.container import ErrorbarContainer
 
-from twin.plots import fig5_figure, range_angle_figure
-from twin.summary import blind_spans
+from twin.viz.plots import fig5_figure, range_angle_figure
+from twin.run_summary import blind_spans
 
 
 def _cols(n=50, with_truth=True):

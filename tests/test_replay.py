@@ -82,7 +82,7 @@ def test_from_log_reproduces_the_filter_and_the_duties(from_log):
 def test_cli_writes_telemetry_and_prints_the_comparison(real_runs, tmp_path):
     out = tmp_path / "replay.csv"
     proc = subprocess.run(
-        [sys.executable, "-m", "controller.replay", str(real_runs / "leftTurnKalman"), "--preset", "flown2019",
+        [sys.executable, "-m", "cli.replay", str(real_runs / "leftTurnKalman"), "--preset", "flown2019",
          "--out", str(out)], cwd=REPO, capture_output=True, text=True, check=True)
     assert "visibility agreement: 100.0 %" in proc.stdout and "mask IoU median" in proc.stdout
     cols = read_telemetry(out)
@@ -90,7 +90,7 @@ def test_cli_writes_telemetry_and_prints_the_comparison(real_runs, tmp_path):
 
 
 def test_cli_refuses_a_folder_that_is_not_a_run(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "controller.replay", str(tmp_path)], cwd=REPO,
+    proc = subprocess.run([sys.executable, "-m", "cli.replay", str(tmp_path)], cwd=REPO,
                           capture_output=True, text=True)
     assert proc.returncode == 2 and "no telemetry.csv" in proc.stderr and "Traceback" not in proc.stderr
 
@@ -143,7 +143,7 @@ def _peak_rss_mb(argv):
 
 @pytest.mark.parametrize("from_log", [False, True], ids=["detect", "from-log"])
 def test_20000_frames_replay_in_under_200_mb(long_run, from_log):
-    out, peak_mb = _peak_rss_mb([sys.executable, "-m", "controller.replay", str(long_run)]
+    out, peak_mb = _peak_rss_mb([sys.executable, "-m", "cli.replay", str(long_run)]
                                 + (["--from-log"] if from_log else []))
     assert f"frames: {LONG_RUN_FRAMES}" in out and "visibility agreement: 100.0 %" in out
     if not from_log:  # every frame was detected and its mask compared with the recorded one
@@ -155,7 +155,7 @@ def test_20000_frames_replay_in_under_200_mb(long_run, from_log):
 
 def test_replay_uses_the_runs_own_params_and_says_so(real_runs, tmp_path, capsys):
     from controller.params import save_params
-    from controller.replay import main
+    from cli.replay import main
 
     run = tmp_path / "run"
     shutil.copytree(real_runs / "leftTurnKalman", run)
@@ -177,7 +177,7 @@ def test_replay_uses_the_runs_own_params_and_says_so(real_runs, tmp_path, capsys
 
 def test_params_file_layers_on_its_preset_line_else_on_preset(real_runs, tmp_path, capsys):
     """--params means what it means on every command: the file on top of its own preset line, else of --preset."""
-    from controller.replay import main
+    from cli.replay import main
 
     run = real_runs / "leftTurnKalman"
     plain, lined = tmp_path / "plain.toml", tmp_path / "lined.toml"
@@ -205,7 +205,7 @@ def _max_duty_diff(report: str) -> float:
 
 
 def test_a_broken_recorded_params_file_is_named(real_runs, tmp_path, capsys):
-    from controller.replay import main
+    from cli.replay import main
 
     run = shutil.copytree(real_runs / "leftTurnKalman", tmp_path / "run")
     (run / "params.toml").write_text("[steering]\nsteer_gain = 'fast'\n")

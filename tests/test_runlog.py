@@ -6,7 +6,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from controller.replay import main as replay_main
+from cli.replay import main as replay_main
 from controller.runfolder import part_path
 from controller.runlog import MAX_FRAME_SIDE_PX, load_run, write_frames
 

@@ -1,4 +1,4 @@
-"""twin/sweep.py on Ray: a local 2-worker sweep with a dead worker, its runs equal to `twin run`'s; kill -9 and
+"""twin/sweep/ray_sweep.py on Ray: a local 2-worker sweep with a dead worker, its runs equal to `twin run`'s; kill -9 and
 --resume on a cluster of a head on 127.0.0.1."""
 import csv
 import json
@@ -15,8 +15,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from cli import main
-from twin.results import reproducible
-from twin.sweep_spec import load_spec
+from twin.sweep.results import reproducible
+from twin.sweep.spec import load_spec
 
 SPEC = """
 name = "small"
@@ -208,7 +208,7 @@ def test_a_worker_chooses_its_opengl_backend_before_anything_loads_mujoco():
     import sys
 
     env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
-    code = ("import sys, twin.sweep_worker as w; loaded = 'mujoco' in sys.modules; "
+    code = ("import sys, twin.sweep.worker as w; loaded = 'mujoco' in sys.modules; "
             "w.CellRunner('runs', False); import os; print(loaded, os.environ.get('MUJOCO_GL'))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
     loaded, backend = out.split()

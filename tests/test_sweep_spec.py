@@ -1,12 +1,12 @@
-"""twin/sweep_spec.py and twin/axes.py: a spec's cells, their keys, and one clear line for a bad spec."""
+"""twin/sweep/spec.py and twin/sweep/run_axes.py: a spec's cells, their keys, and one clear line for a bad spec."""
 import json
 
 import pytest
 
-from twin.axes import parse_setting, run_config
+from twin.sweep.run_axes import parse_setting, run_config
 from cli import main
-from twin.chassis_params import model_chassis
-from twin.sweep_spec import build_spec
+from twin.sim.chassis_params import model_chassis
+from twin.sweep.spec import build_spec
 
 TEST = [{"name": "a", "scenario": "straight"}]
 
@@ -119,7 +119,7 @@ def test_a_claim_on_an_unknown_test_is_refused_before_any_run(tmp_path, capfd):
 
 def test_the_shipped_fig5_spec_has_five_tests_of_50_seeds_and_three_claims():
     from tests.conftest import REPO
-    from twin.sweep_spec import load_spec
+    from twin.sweep.spec import load_spec
 
     spec = load_spec(REPO / "sweeps" / "fig5_claims.toml")
     assert len(spec.cells) == 250 and len({c.test for c in spec.cells}) == 5

@@ -98,8 +98,8 @@ def test_the_car_reads_its_own_table_and_the_controller_leaves_it(tmp_path):
 
 
 def test_every_command_refuses_a_bad_car_table_as_follower_car_does(real_runs, tmp_path, capfd, caplog):
-    from controller.car.main import main as car_main
-    from controller.replay import main as replay_main
+    from cli.car import main as car_main
+    from cli.replay import main as replay_main
     from cli import main as twin_main
     path = tmp_path / "car.toml"
     path.write_text("[car]\nwatchdog_s = -1\n")

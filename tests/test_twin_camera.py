@@ -1,4 +1,4 @@
-"""twin/camera.py: frame timing, the 50 degree view of Eq. 13, exposure, and frames like the recorded ones."""
+"""twin/sim/onboard_camera.py: frame timing, the 50 degree view of Eq. 13, exposure, and frames like the recorded ones."""
 import math
 import os
 import re
@@ -11,9 +11,9 @@ import pytest
 from controller.params import preset
 from controller.perception import detect
 from tests.conftest import REPO
-from twin.camera import CameraConfig, FrameClock, OnboardCamera
-from twin.physics import Pose2D, TwinPhysics, is_shared_model
-from twin.world import WorldOptions
+from twin.sim.onboard_camera import CameraConfig, FrameClock, OnboardCamera
+from twin.sim.physics import Pose2D, TwinPhysics, is_shared_model
+from twin.sim.world import WorldOptions
 
 PAPER = preset("paper")
 
@@ -150,8 +150,8 @@ def test_in_the_recorded_runs_light_the_window_leaves_the_ball_as_it_was(physics
 
 
 def _sunny_day(physics: TwinPhysics, light_level: float) -> None:
-    """Scale the lights of ``physics``'s own model by ``light_level`` (``twin.look``): the sun comes out."""
-    from twin.look import LookConfig, apply_look
+    """Scale the lights of ``physics``'s own model by ``light_level`` (``twin.scenario.room_look``): the sun comes out."""
+    from twin.scenario.room_look import LookConfig, apply_look
     apply_look(physics.model.ptr, LookConfig(light_level=light_level))
 
 
@@ -212,15 +212,15 @@ def test_when_the_sun_comes_out_the_exposure_follows_with_a_lag_and_the_ball_wit
     ("exposure.window_radiance", 0.5, "exposure.window_radiance: must be >= 1, got 0.5"),
 ])
 def test_bad_exposure_values_are_named(axis, value, message):
-    from twin.axes import run_config
+    from twin.sweep.run_axes import run_config
     with pytest.raises(ValueError, match=re.escape(message)):
         run_config({"scenario": "straight", axis: value})
 
 
 def test_no_gl_backend_names_the_packages():
     code = ("import os; os.environ['MUJOCO_GL'] = 'disable'\n"
-            "import twin\nfrom twin.camera import make_renderer\nfrom twin.physics import TwinPhysics\n"
-            "from twin.gl import NoGLBackend\n"
+            "import twin\nfrom twin.sim.onboard_camera import make_renderer\nfrom twin.sim.physics import TwinPhysics\n"
+            "from twin.sim.gl import NoGLBackend\n"
             "try:\n    make_renderer(TwinPhysics.from_world().model.ptr, 60, 80)\n"
             "except NoGLBackend as err:\n    print(err)\n")
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
@@ -231,7 +231,7 @@ def test_import_twin_does_nothing_and_mujoco_gl_set_means_no_probe():
     code = ("import os, sys, subprocess\n"
             "import twin\n"
             "print('mujoco' in sys.modules, os.environ.get('MUJOCO_GL'))\n"
-            "from twin import gl\n"
+            "from twin.sim import gl\n"
             "def no_child(*args, **kwargs): raise AssertionError('a probe child')\n"
             "subprocess.run = no_child\n"
             "os.environ['MUJOCO_GL'] = 'osmesa'\n"
@@ -251,7 +251,7 @@ def test_the_twin_command_chooses_the_gl_backend_before_mujoco_loads(tmp_path):
 
 
 def test_a_logged_clock_gives_the_logged_times_then_none():
-    from twin.camera import LoggedClock
+    from twin.sim.onboard_camera import LoggedClock
     clock = LoggedClock([0.12, 0.19, 0.29])
     assert [clock.next_s() for _ in range(4)] == [0.12, 0.19, 0.29, math.inf]
     for bad in ([], [0.1, 0.1], [-0.1, 0.2], [0.1, float("nan")]):
@@ -262,10 +262,10 @@ def test_a_logged_clock_gives_the_logged_times_then_none():
 def test_renderers_of_a_model_no_later_run_shares_are_closed_not_pooled():
     """A look's own model (``own_model``) dies with its run: its renderer must not wait in the pool, where
     no later camera can take it, holding a GL context and the model."""
-    from twin import camera as camera_module
-    from twin.look import LookConfig
+    from twin.sim import onboard_camera as camera_module
+    from twin.scenario.room_look import LookConfig
     from twin.run import RunConfig, run
-    from twin.scenarios import get_scenario
+    from twin.scenario.catalog import get_scenario
 
     own = TwinPhysics.from_world(own_model=True)
     cam = OnboardCamera(own.model.ptr, CameraConfig(), np.random.default_rng(0))
@@ -278,8 +278,8 @@ def test_renderers_of_a_model_no_later_run_shares_are_closed_not_pooled():
 
 
 def test_idle_renderers_of_a_world_dropped_from_the_cache_are_closed(monkeypatch):
-    from twin import camera as camera_module
-    from twin import physics as physics_module
+    from twin.sim import onboard_camera as camera_module
+    from twin.sim import physics as physics_module
 
     confusers = TwinPhysics.from_world(WorldOptions(confusers=True))
     cam = OnboardCamera(confusers.model.ptr, CameraConfig(), np.random.default_rng(0))

@@ -1,4 +1,4 @@
-"""twin/chassis_params.py: the [twin] table, its validation, and its way into the compiled twin."""
+"""twin/sim/chassis_params.py: the [twin] table, its validation, and its way into the compiled twin."""
 import dataclasses
 import math
 
@@ -8,10 +8,10 @@ import pytest
 from controller.params import load_params
 from models import MODELS_DIR
 from controller.params import preset, read_params_file
-from twin.chassis_params import (ChassisParams, chassis_from_dict, file_chassis, load_chassis, model_chassis,
+from twin.sim.chassis_params import (ChassisParams, chassis_from_dict, file_chassis, load_chassis, model_chassis,
                                  params_text)
-from twin.physics import TwinPhysics
-from twin.world import WorldOptions
+from twin.sim.physics import TwinPhysics
+from twin.sim.world import WorldOptions
 
 
 def test_the_defaults_are_the_mjcf_files():

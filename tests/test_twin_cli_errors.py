@@ -1,4 +1,4 @@
-"""twin/cli.py: bad input to `twin motion-fit`, `twin camera-fit` and `twin calibrate` ends in one
+"""cli/run.py: bad input to `twin motion-fit`, `twin camera-fit` and `twin calibrate` ends in one
 line on stderr that names the file and the problem, and exit code 2; never a traceback.
 
 Each bad input is a good one, built here and accepted by the same command (the fixtures check),
@@ -13,7 +13,7 @@ from typing import Callable
 import numpy as np
 import pytest
 
-from calibration.measurements import DEFAULT_MEASUREMENTS
+from calibration.fit.measurements import DEFAULT_MEASUREMENTS
 from controller import Follower, preset
 from controller.telemetry import TelemetryWriter, read_telemetry
 from cli import EXIT_USAGE, main

@@ -1,4 +1,4 @@
-"""twin/command_params.py: one reading of --params gives the controller, the car and the twin their tables."""
+"""twin/sim/command_params.py: one reading of --params gives the controller, the car and the twin their tables."""
 import dataclasses
 import json
 
@@ -6,8 +6,8 @@ import pytest
 
 import controller.tomlfile
 from cli import main
-from twin.command_params import command_params
-from twin.chassis_params import model_chassis
+from twin.sim.command_params import command_params
+from twin.sim.chassis_params import model_chassis
 
 
 @pytest.fixture

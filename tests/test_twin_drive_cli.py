@@ -1,14 +1,14 @@
-"""twin/drive_cli.py: `twin drive` prints what measure_motion measures, from a start clear of the room."""
+"""cli/drive.py: `twin drive` prints what measure_motion measures, from a start clear of the room."""
 import pytest
 
-from twin.drive_cli import DRIVE_STARTS, add_drive
-from twin.open_loop import ORIGIN, SETTLE_S, measure_motion
-from twin.physics import TwinPhysics
+from cli.drive import DRIVE_STARTS, add_commands
+from twin.sim.fixed_duty_motion import ORIGIN, SETTLE_S, measure_motion
+from twin.sim.physics import TwinPhysics
 from tests.cli_support import printed_value, run_command
 
 
 def _run(*argv: str) -> int:
-    return run_command(add_drive, *argv)
+    return run_command(add_commands, *argv)
 
 
 def test_drive_prints_the_steady_motion(capsys):
@@ -31,7 +31,7 @@ def test_drive_measures_a_spin_from_the_rooms_middle(capsys):
     assert "from rest at (0, 0) m" in out
     assert printed_value(out, "yaw rate") == pytest.approx(motion.yaw_rate_dps, abs=0.1)
     # The model's spin from rest: 115.6 deg/s (2026-12-15), 11 % under Section III's 130, the conflict with the
-    # recorded runs' pivot (models/follower/README.md); calibration/twin_section3.toml spins at 129.0.
+    # recorded runs' pivot (models/follower/README.md); calibration/fit/twin_section3.toml spins at 129.0.
     assert printed_value(out, "yaw rate") == pytest.approx(115.6, rel=0.03)
 
 

@@ -5,12 +5,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from calibration.domain_gap import frame_stats
+from calibration.runs.domain_gap import frame_stats
 from controller.params import preset
 from controller.perception import detect
-from twin.camera import CameraConfig, OnboardCamera
-from twin.physics import Pose2D, TwinPhysics
-from twin.scenarios import SCENARIOS
+from twin.sim.onboard_camera import CameraConfig, OnboardCamera
+from twin.sim.physics import Pose2D, TwinPhysics
+from twin.scenario.catalog import SCENARIOS
 
 PAPER = preset("paper")
 POSES = [Pose2D(x, y, heading) for x, y in ((0.0, 0.0), (-1.5, 1.0), (1.0, 1.0)) for heading in (0, 90, 180, 270)]
@@ -97,9 +97,9 @@ def test_the_twins_ball_keeps_its_brightness_as_the_frame_mean_swings(renders):
 def test_the_ball_has_the_recorded_colour_in_every_scenario(scenario, tmp_path):
     """The first 3 s of each scenario's closed loop (the window in view in most): the ball's median RGB in
     the real (120-150, 145-175, 11-16), the frame mean within the real runs' 50-126 (5th-95th percentile)."""
-    from calibration.domain_gap import run_stats
+    from calibration.runs.domain_gap import run_stats
     from twin.run import RunConfig, run
-    from twin.scenarios import get_scenario
+    from twin.scenario.catalog import get_scenario
 
     run(RunConfig(get_scenario(scenario), PAPER, seed=0, duration_s=3.0, save_frames=True), tmp_path)
     stats = run_stats(tmp_path)

@@ -1,8 +1,8 @@
-"""twin/leader.py: the truck's pulsed throttle and steering (Section III, VII)."""
+"""twin/sim/leader.py: the truck's pulsed throttle and steering (Section III, VII)."""
 import pytest
 
-from twin.leader import LeaderCommand, LeaderDriver, TruckSpec
-from twin.physics import Pose2D, TwinPhysics
+from twin.sim.leader import LeaderCommand, LeaderDriver, TruckSpec
+from twin.sim.physics import Pose2D, TwinPhysics
 
 
 @pytest.fixture(scope="module")

@@ -1,8 +1,8 @@
-"""twin/leader_path.py: leader_path.csv round trips and refuses bad files in one line."""
+"""twin/sim/leader_path_file.py: leader_path.csv round trips and refuses bad files in one line."""
 import numpy as np
 import pytest
 
-from twin.leader_path import LeaderPath, read_leader_path
+from twin.sim.leader_path_file import LeaderPath, read_leader_path
 
 
 def test_leader_path_csv_round_trips_exactly(tmp_path):
@@ -30,7 +30,7 @@ def test_a_bad_leader_path_file_is_one_line_naming_it(tmp_path, text, message):
 
 
 def test_the_path_driver_puts_the_truck_where_the_path_says():
-    from twin.leader import PathDriver
+    from twin.sim.leader import PathDriver
     path = LeaderPath(np.array([0.0, 0.1, 0.2]), np.array([0.0, 1.0, 2.0]), np.zeros(3),
                       np.array([170.0, -170.0, -160.0]), np.ones(3, bool))
     driver = PathDriver(path)

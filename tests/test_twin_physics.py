@@ -1,4 +1,4 @@
-"""twin/physics.py and twin/open_loop.py: the follower's open-loop motion against Section III, the drive chain."""
+"""twin/sim/physics.py and twin/sim/fixed_duty_motion.py: the follower's open-loop motion against Section III, the drive chain."""
 import dataclasses
 import math
 
@@ -7,10 +7,10 @@ import pytest
 
 from controller.params import preset
 from controller.steering import steer
-from twin.chassis_params import model_chassis
-from twin.open_loop import measure_motion
-from twin.physics import SUPPLY_BLOCK_STEPS, Pose2D, TwinPhysics
-from twin.world import WorldOptions
+from twin.sim.chassis_params import model_chassis
+from twin.sim.fixed_duty_motion import measure_motion
+from twin.sim.physics import SUPPLY_BLOCK_STEPS, Pose2D, TwinPhysics
+from twin.sim.world import WorldOptions
 
 
 @pytest.fixture(scope="module")

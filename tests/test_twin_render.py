@@ -1,4 +1,4 @@
-"""twin/render.py, twin/report.py and their CLI: videos read back with OpenCV, the report's files."""
+"""twin/viz/render.py, twin/viz/report.py and their CLI: videos read back with OpenCV, the report's files."""
 import json
 
 import numpy as np
@@ -8,7 +8,7 @@ from controller.telemetry import read_telemetry
 from cli import main
 from tests.videos import read_video
 from controller.runlog import load_run
-from twin.render import frame_rates_hz, load_run_frames, _pose
+from twin.viz.render import frame_rates_hz, load_run_frames, _pose
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +79,7 @@ def test_frame_rates():
 
 
 def test_report_runs_the_five_fig5_tests(tmp_path):
-    from twin.report import REPORT_FIGURES
+    from twin.viz.report import REPORT_FIGURES
 
     out = tmp_path / "report"
     assert main(["report", "--out", str(out), "--quiet"]) == 0

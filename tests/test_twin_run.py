@@ -1,4 +1,4 @@
-"""twin/run.py and twin/cli.py: the closed loop behaves as the report's Fig. 5, reproducibly, with clean errors."""
+"""twin/run.py and cli/run.py: the closed loop behaves as the report's Fig. 5, reproducibly, with clean errors."""
 import dataclasses
 import json
 import os
@@ -16,7 +16,7 @@ from controller.telemetry import COLUMNS, read_telemetry
 from tests.conftest import REPO
 from cli import main
 from twin.run import TRUTH_COLUMNS, RunConfig, run
-from twin.scenarios import SCENARIOS, get_scenario
+from twin.scenario.catalog import SCENARIOS, get_scenario
 
 PAPER = preset("paper")
 R_D = PAPER.steering.desired_range_m
@@ -145,7 +145,7 @@ def test_render_and_replay_name_a_missing_folder(tmp_path, capsys, command):
         assert main(["render", str(missing)]) == 2
         err = capsys.readouterr().err
     else:
-        out = subprocess.run([sys.executable, "-m", "controller.replay", str(missing)], cwd=REPO,
+        out = subprocess.run([sys.executable, "-m", "cli.replay", str(missing)], cwd=REPO,
                              capture_output=True, text=True, timeout=60)
         assert out.returncode == 2
         err = out.stderr
@@ -184,8 +184,8 @@ def test_a_rerun_leaves_no_stale_output_and_keeps_the_users_files(tmp_path):
 
 def test_summary_and_params_toml_say_how_to_run_it_again(tmp_path):
     from controller.params import load_params
-    from twin.camera_config import CameraConfig
-    from twin.chassis_params import load_chassis, model_chassis
+    from twin.sim.camera_config import CameraConfig
+    from twin.sim.chassis_params import load_chassis, model_chassis
 
     given = tmp_path / "mine.toml"
     given.write_text("[steering]\ndesired_range_m = 0.5\n[twin]\nbattery_emf_v = 8.5\n")

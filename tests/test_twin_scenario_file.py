@@ -1,14 +1,14 @@
-"""twin/scenario_file.py and twin/scenario_data: the 2019 runs' scenarios as data files."""
+"""twin/scenario/scenario_files.py and twin/scenario/scenario_data: the 2019 runs' scenarios as data files."""
 import math
 
 import numpy as np
 import pytest
 
-from calibration.scenario_make import from_circle, from_run
+from calibration.runs.scenario_make import from_circle, from_run
 from cli import main
 from twin.run import RunConfig, run
-from twin.scenario_file import SCENARIO_DIR, read_scenario, write_scenario
-from twin.scenarios import INVENTED, SCENARIOS, get_scenario
+from twin.scenario.scenario_files import SCENARIO_DIR, read_scenario, write_scenario
+from twin.scenario.catalog import INVENTED, SCENARIOS, get_scenario
 from tests.conftest import REPO
 
 RUNS_2019 = {"left-turn-2019": "leftTurnKalman", "sporadic-obscuration-2019": "sporadicObscurationNoKalman"}
@@ -42,17 +42,23 @@ def test_the_obscurations_sheet_is_the_logs_blind_spans_inside_the_image():
     assert get_scenario("left-turn-2019").sheet_raised_s == ()  # the truck left the view: no sheet
 
 
+PATH_TOLERANCES = {"t_s": 1e-9, "x_m": 1e-5, "y_m": 1e-5, "yaw_deg": 1e-3, "seen": 0}
+"""Regenerated path against the shipped one, in the path's own units: 10 um and a milli-degree. Another
+numpy or SciPy moves the rebuilt path by about 2e-7 m, 50 times less; a millimetre is 100 times more.
+The log's times are copied, so they match to the last digit."""
+
+
 def test_regenerating_from_the_runs_gives_the_shipped_files(real_runs, tmp_path):
-    """`make scenarios` (twin make-scenario) from data/ writes what twin/scenario_data holds."""
+    """`make scenarios` (twin make-scenario) from data/ writes what twin/scenario/scenario_data holds."""
     for name, run_name in RUNS_2019.items():
         shipped = get_scenario(name)
         again = from_run(real_runs / run_name, name, shipped.description)
         back = read_scenario(write_scenario(again, tmp_path, "test"))
         assert (back.sheet_raised_s, back.start, back.duration_s, back.source) == (
             shipped.sheet_raised_s, shipped.start, shipped.duration_s, shipped.source)
-        for column in ("t_s", "x_m", "y_m", "yaw_deg", "seen"):
+        for column, atol in PATH_TOLERANCES.items():
             assert np.allclose(getattr(back.leader_path, column), getattr(shipped.leader_path, column),
-                               atol=1e-9, rtol=0), f"{name}.{column}: run `make scenarios` after changing the model"
+                               atol=atol, rtol=0), f"{name}.{column}: run `make scenarios` after changing the model"
     circle = from_circle(REPO / "data" / "overhead" / "30sCircle.toml", "circle-2019", "x")
     assert circle.segments == get_scenario("circle-2019").segments
 
@@ -85,8 +91,8 @@ def test_each_2019_scenario_runs(name):
 
 
 def test_the_report_and_the_claims_spec_run_the_2019_scenarios():
-    from twin.report import REPORT_FIGURES  # the report's run: tests/test_twin_render.py
-    from twin.sweep_spec import load_spec
+    from twin.viz.report import REPORT_FIGURES  # the report's run: tests/test_twin_render.py
+    from twin.sweep.spec import load_spec
 
     figures = {f.file: {t.scenario for t in f.tests} for f in REPORT_FIGURES}
     assert figures["fig5_2019.png"] == {"circle-2019", "left-turn-2019", "sporadic-obscuration-2019"}

@@ -1,8 +1,8 @@
-"""twin/summary.py: the spans without the ball and the longest of them, by hand."""
+"""twin/run_summary.py: the spans without the ball and the longest of them, by hand."""
 import numpy as np
 import pytest
 
-from twin.summary import blind_spans, longest_blind_s
+from twin.run_summary import blind_spans, longest_blind_s
 
 
 def test_blind_spans_run_to_the_next_frame_that_sees_the_ball_or_to_the_last_frame():

@@ -1,7 +1,7 @@
-"""twin/supply.py: the battery, the L293D and the four motors' terminal volts (Section III)."""
+"""twin/sim/supply.py: the battery, the L293D and the four motors' terminal volts (Section III)."""
 import pytest
 
-from twin.supply import DriveState, Supply, terminal_volts
+from twin.sim.supply import DriveState, Supply, terminal_volts
 
 R_OHM = 14.5
 

@@ -1,9 +1,9 @@
-"""twin/video.py: the MP4 read back with OpenCV has the right count, size and changing panels."""
+"""twin/viz/video.py: the MP4 read back with OpenCV has the right count, size and changing panels."""
 import numpy as np
 import pytest
 
 from tests.videos import read_video
-from twin.video import RunVideo, compose, text_lines, upscale
+from twin.viz.video import RunVideo, compose, text_lines, upscale
 
 ROW = {"frame": 3, "t_s": 0.3, "duty_left": 0.5, "duty_right": 1.0, "visible": 1, "coasting": 0,
        "kalman_on": 1, "kf_range_m": 0.7, "kf_angle_deg": -3.0, "range_m": 0.72, "angle_deg": -3.5,

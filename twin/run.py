@@ -6,8 +6,8 @@ place; the camera renders the frame; ``Follower.step`` turns it into duties, whi
 reach the motors ``CameraConfig.latency_s`` later through the twin's command queue.
 Each frame gives one telemetry row: the controller's columns plus the ground truth.
 
-``run_and_write`` is the whole ``twin run``: the loop, then the figure and the video, into a
-run folder that ``controller.runfolder`` locks and marks incomplete until every file is in place.
+``run`` writes the run folder, which ``controller.runfolder`` locks and marks incomplete until
+every file is in place (``twin.viz.run_outputs.run_and_write`` adds the figure and the video).
 """
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import IO, Any, Mapping, Optional
+from typing import IO, Any, Callable, Mapping, Optional
 
 import numpy as np
 
@@ -26,15 +26,15 @@ from controller.params import Params, preset
 from controller.runfolder import RunFolder
 from controller.runlog import NPZ_NAME, write_frames
 from controller.telemetry import COLUMN_DTYPES, TelemetryRecord, TelemetryWriter
-from twin.camera import CameraConfig, FrameClock, LoggedClock, OnboardCamera
-from twin.faults import FAULT_COLUMNS, FaultConfig, FaultInjector
-from twin.look import LookConfig, apply_look
-from twin.chassis_params import ChassisParams, params_text
-from twin.scenarios import Scenario
-from twin.leader import LeaderDriver, PathDriver, TruckSpec
-from twin.physics import TwinPhysics
-from twin.summary import summarize
-from twin.world import WorldOptions
+from twin.sim.onboard_camera import CameraConfig, FrameClock, LoggedClock, OnboardCamera
+from twin.scenario.faults import FAULT_COLUMNS, FaultConfig, FaultInjector
+from twin.scenario.room_look import LookConfig, apply_look
+from twin.sim.chassis_params import ChassisParams, params_text
+from twin.scenario.scenario_types import Scenario
+from twin.sim.leader import LeaderDriver, PathDriver, TruckSpec
+from twin.sim.physics import TwinPhysics
+from twin.run_summary import summarize
+from twin.sim.world import WorldOptions
 
 TRUTH_COLUMNS = ("true_range_m", "true_angle_deg", "follower_x_m", "follower_y_m", "follower_yaw_deg",
                  "leader_x_m", "leader_y_m", "leader_yaw_deg", "sheet_raised")
@@ -71,9 +71,9 @@ class RunConfig:
     params_path: Optional[Path] = None
     """The params file layered on the preset, recorded in summary.json (it does not change the run)."""
     look: LookConfig = field(default_factory=LookConfig)
-    """The room's light and the ball's colour (``twin.look``)."""
+    """The room's light and the ball's colour (``twin.scenario.room_look``)."""
     faults: FaultConfig = field(default_factory=FaultConfig)
-    """What goes wrong (``twin.faults``); a run with faults has the ``FAULT_COLUMNS`` too."""
+    """What goes wrong (``twin.scenario.faults``); a run with faults has the ``FAULT_COLUMNS`` too."""
     frame_times_s: Optional[tuple[float, ...]] = None
     """Capture at these times (a re-enacted run's logged ones) instead of the camera's clock."""
 
@@ -343,44 +343,20 @@ def _simulate(config: RunConfig, folder: Optional[RunFolder], progress: bool) ->
     return RunResult(summary, columns, camera, masks)
 
 
-def run(config: RunConfig, out_dir: Optional[Path] = None, *, progress: bool = False) -> RunResult:
+def run(config: RunConfig, out_dir: Optional[Path] = None, *, progress: bool = False,
+        extras: Optional[Callable[[RunResult, RunFolder], None]] = None) -> RunResult:
     """Run the closed loop; with ``out_dir`` write telemetry.csv, summary.json, params.toml (and frames.npz).
 
+    The folder is locked for the whole run (a second writer gets ``ValueError``), the previous
+    run's outputs (``RUN_OUTPUTS``) are cleared, and every file appears at the end, together;
+    ``extras(result, folder)`` adds its own files (``twin.viz.run_outputs``: the figure, the video) before.
     ``wall_s`` and ``realtime_factor`` time the loop itself, after the world is built.
     """
     if out_dir is None:
         return _simulate(config, None, progress)
-    return run_and_write(config, out_dir, plot=False, progress=progress)
-
-
-def run_and_write(config: RunConfig, out_dir: Path, *, plot: bool = True, video: bool = False,
-                  overhead_factor: int = 1, progress: bool = False) -> RunResult:
-    """``twin run``: the loop, then range_angle.png (``plot``) and run.mp4 (``video``), into ``out_dir``.
-
-    The folder is locked for the whole run (a second writer gets ``ValueError``), the previous
-    run's outputs (``RUN_OUTPUTS``) are cleared, and every file appears at the end, together.
-    """
-    if video:
-        from twin.render import check_overhead_factor
-
-        check_overhead_factor(overhead_factor)
-    if video and not config.save_frames:
-        config = replace(config, save_frames=True)
     with RunFolder(out_dir, clears=RUN_OUTPUTS) as folder:
         result = _simulate(config, folder, progress)
-        out_dir = folder.path
-        if plot:
-            from twin.plots import range_angle_figure, save_figure
-
-            title = f"{config.scenario.name}, filter {'on' if config.params.tracker.enabled else 'off'}"
-            save_figure(range_angle_figure(result.columns, config.params.steering.desired_range_m, title),
-                        folder.part(out_dir / "range_angle.png"))
-        if video:
-            from twin.render import RunFrames, render_video
-
-            frames = RunFrames(result.columns, result.frames, result.masks, config.camera.rate_hz,
-                               config.params.perception.color)
-            render_video(frames, folder.part(out_dir / "run.mp4"), overhead_factor=overhead_factor,
-                         progress=progress)
+        if extras is not None:
+            extras(result, folder)
         folder.commit()
     return result

@@ -11,7 +11,7 @@ are imported by the classes that need them (``controller.car.deps``).
     recorder.py  a drive's run folder: telemetry.csv and frames for controller.replay
     loop.py      Car: the main loop
     config.py    CarParams: pins, PWM, camera, timings (the [car] table of a params file)
-    main.py      the follower-car command
+    launch.py    the controller session follower-car runs (its parsing: cli/car.py)
 """
 from controller.car.camera import Frame, PiCamera, RecordedRunSource, SourceEnded, UsbCamera
 from controller.car.config import CarParams, load_config

@@ -106,7 +106,7 @@
       <geom name="door" type="box" size="0.45 0.012 1.0" pos="2.0 2.488 1.0" material="wood"/>
     </body>
 
-    <!-- Optional confusers (twin.world removes them unless asked): yellowish, not the ball. -->
+    <!-- Optional confusers (twin.sim.world removes them unless asked): yellowish, not the ball. -->
     <body name="confusers" childclass="decor">
       <geom name="cushion" type="box" size="0.18 0.18 0.06" pos="2.35 -0.2 0.5" euler="0 0 20" material="confuser"/>
       <geom name="toy_box" type="box" size="0.08 0.12 0.05" pos="-1.2 -2.2 0.05" material="confuser"/>

@@ -1,0 +1,1 @@
+"""Analysis of recorded runs: odometry, replay of duties, ball discs, leader paths, re-enactment."""

@@ -1,0 +1,375 @@
+"""Re-enact a recorded run in the twin, closed loop, and hold it against the run's own log.
+
+Why it works this way, and the numbers measured: ``docs/design-notes.md``, "calibration/runs/reenact.py".
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from calibration.runs.ball_disc import RangeScale, range_scale
+from calibration.runs.leader_path_rebuild import reconstruct
+from calibration.runs.log_compare import Comparison, compare_logs
+from calibration.runs.replay_duties import START, TwinDrive, drive_logged_duties
+from controller.params import Params, PerceptionParams
+from controller.replay import DEFAULT_PRESET
+from controller.runlog import PARAMS_NAME, RecordedRun, load_run
+from twin.sim.camera_config import CameraConfig
+from twin.sim.command_params import command_params
+from twin.sim.leader_path_file import LeaderPath, read_leader_path
+from twin.sim.physics import Pose2D
+from twin.sim.chassis_params import ChassisParams
+from twin.run import RunConfig, RunResult, json_ready, run
+from twin.viz.run_outputs import run_and_write
+from twin.scenario.catalog import get_scenario
+from twin.scenario.scenario_types import Scenario
+from twin.run_summary import blind_spans
+from twin.sim.world import camera_and_ball_offsets_m
+
+SUMMARY_NAME = "summary.json"
+
+
+@dataclass(frozen=True)
+class Reenactment:
+    """What a re-enactment runs: the scenario built from the run, and the settings."""
+
+    run: RecordedRun
+    scenario: Scenario
+    params: Params
+    params_source: str
+    physics: Optional[ChassisParams]
+    camera: CameraConfig
+    seed: int
+    path_source: str
+    """``truth`` (a twin-made run), ``file`` (a given leader_path.csv) or ``log`` (rebuilt from the log)."""
+    range_scale: Optional[RangeScale] = None
+    """What the logged ranges were multiplied by to place the ball (a path rebuilt from the log only)."""
+
+    @property
+    def frame_times_s(self) -> tuple[float, ...]:
+        return tuple(float(t) for t in self.run.log["t_s"])
+
+
+def _twin_summary(run: RecordedRun) -> Optional[dict]:
+    path = run.path / SUMMARY_NAME
+    if not path.is_file() or "leader_x_m" not in run.log:
+        return None
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ValueError(f"{path}: unreadable ({err})") from None
+    return summary if isinstance(summary, dict) else None
+
+
+def _settings(run: RecordedRun, params_file: Optional[str], preset_name: Optional[str]
+              ) -> tuple[Params, str, Optional[ChassisParams]]:
+    """The controller params (the run's own unless given: ``command_params``), their source, and the
+    follower's physics: the params file's ``[twin]`` table, else None (the model's)."""
+    choice, physics = command_params(params_file, preset_name, DEFAULT_PRESET, recorded=run.path / PARAMS_NAME)
+    kalman = run.kalman_on
+    params = choice.params if kalman is None else choice.params.with_kalman(kalman)
+    return params, choice.source, physics
+
+
+def _camera(summary: Optional[dict]) -> CameraConfig:
+    """The run's camera latency and jitter when it recorded them (a twin run), else the defaults."""
+    camera = CameraConfig()
+    if summary is None:
+        return camera
+    changes = {key: float(summary[name]) for key, name in (("latency_s", "latency_s"), ("jitter_s", "jitter_s"),
+                                                            ("rate_hz", "camera_hz"))
+               if isinstance(summary.get(name), (int, float))}
+    return replace(camera, **changes)
+
+
+def ball_ahead_m() -> float:
+    """How far the ball's centre sits ahead of the truck's origin along its heading (``truck.xml``'s offset)."""
+    return -camera_and_ball_offsets_m()[1]
+
+
+def image_azimuths_deg(perception: PerceptionParams) -> tuple[float, float]:
+    """The azimuths of the image's left and right edges, Eq. 13: beta_0 and beta_0 + 100 alpha_x."""
+    return perception.beta0_deg, perception.beta0_deg + 100.0 * perception.alpha_x_deg_per_pct
+
+
+EDGE_MARGIN_DEG = 5.0
+"""A ball last seen this far inside both image edges did not leave the view: something hid it."""
+
+
+def obscured_spans(t_s: np.ndarray, visible: np.ndarray, angle_deg: np.ndarray,
+                   perception: PerceptionParams) -> tuple[tuple[float, float], ...]:
+    """The log's blind spans that began with the ball well inside the image: (from, to) of the sheet.
+
+    The image spans Eq. 13's azimuths [beta_0, beta_0 + 100 alpha_x]; a ball that vanished within
+    ``EDGE_MARGIN_DEG`` of an edge (or before any sighting) left the view, and needs no sheet.
+    """
+    left, right = (a + s * EDGE_MARGIN_DEG for a, s in zip(image_azimuths_deg(perception), (1, -1)))
+    spans = []
+    for start, end in blind_spans(t_s, visible):
+        before = np.flatnonzero(visible & (t_s < start))
+        if len(before) and left <= angle_deg[before[-1]] <= right:
+            spans.append((start, end if end > start else math.nextafter(end, math.inf)))
+    return tuple(spans)
+
+
+def _truth_path(run: RecordedRun) -> LeaderPath:
+    log = run.log
+    return LeaderPath(np.asarray(log["t_s"], float), np.asarray(log["leader_x_m"], float),
+                      np.asarray(log["leader_y_m"], float), np.asarray(log["leader_yaw_deg"], float),
+                      np.ones(run.n_frames, bool))
+
+
+def _recorded_start(summary: dict) -> Pose2D:
+    """Where a twin run's follower started: its summary's ``follower_start``, else its scenario's."""
+    start = summary.get("follower_start")
+    if isinstance(start, list) and len(start) == 3 and all(isinstance(v, (int, float)) for v in start):
+        return Pose2D(*(float(v) for v in start))
+    return get_scenario(str(summary.get("scenario"))).follower_start
+
+
+def _raised_spans(t_s: np.ndarray, raised: np.ndarray) -> tuple[tuple[float, float], ...]:
+    """A twin run's own sheet: up from each raised frame's time to the next frame's."""
+    ends = np.append(t_s[1:], math.nextafter(float(t_s[-1]), math.inf))
+    return tuple((float(a), float(b)) for a, b, up in zip(t_s, ends, raised) if up)
+
+
+RANGE_SCALE_BOUNDS = (0.1, 10.0)
+"""The range scales a re-enactment takes."""
+
+
+def logged_range_scale(run: RecordedRun, range_m: np.ndarray, perception: PerceptionParams,
+                       given: Optional[float] = None) -> RangeScale:
+    """How far the ball was over the logged ``range_m``: ``given``, else measured on the run's frames
+    (``calibration.runs.ball_disc``), else 1 (a run folder without frames)."""
+    if given is not None:
+        return RangeScale(float(given), 0, "given")
+    if run.camera is None:
+        return RangeScale(1.0, 0, "no frames")
+    return range_scale(run.camera, range_m, perception)
+
+
+def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_name: Optional[str] = None,
+            leader_path_csv: Optional[str] = None, seed: Optional[int] = None, range_scale_given: Optional[float] = None
+            ) -> tuple[Reenactment, Optional[TwinDrive]]:
+    """The re-enactment of a run folder, and the open-loop drive through its duties that placed its
+    sightings (None for a twin-made run, whose path is its truth). A path rebuilt from the log puts the
+    ball at the logged range times ``logged_range_scale`` (``range_scale_given``, else the frames')."""
+    run = load_run(run_dir)
+    t_s = np.asarray(run.log["t_s"], float)
+    if run.n_frames < 2 or not np.all(np.isfinite(t_s)) or t_s[0] < 0 or np.any(np.diff(t_s) <= 0):
+        raise ValueError(f"{run.path}: the logged times must be >= 2 finite, increasing values from 0 on")
+    summary = _twin_summary(run)
+    drive = None
+    params, params_source, physics = _settings(run, params_file, preset_name)
+    camera = _camera(summary)
+    visible = np.asarray(run.log["visible"], bool)
+    start = START
+    scale = None
+    if range_scale_given is not None:
+        low, high = RANGE_SCALE_BOUNDS
+        if not low <= range_scale_given <= high:  # NaN fails too
+            raise ValueError(f"range scale: must be in [{low:g}, {high:g}], got {range_scale_given!r}")
+        if leader_path_csv is not None or summary is not None:
+            raise ValueError("range scale: only a truck path rebuilt from the log takes it (not a twin-made run's "
+                             "own truth, nor --leader-path)")
+    if summary is not None and leader_path_csv is None:
+        path, path_source = _truth_path(run), "truth"
+        start = _recorded_start(summary)
+        sheet = _raised_spans(t_s, np.asarray(run.log["sheet_raised"], bool)) if "sheet_raised" in run.log else ()
+    else:
+        drive = drive_logged_duties(t_s, np.asarray(run.log["duty_left"], float),
+                                    np.asarray(run.log["duty_right"], float), physics=physics, camera=camera,
+                                    render=False)
+        yaw = drive.yaw_deg
+        ahead = ball_ahead_m()
+        range_m = np.asarray(run.log.get("range_m", np.full(run.n_frames, np.nan)), float)
+        angle_deg = np.asarray(run.log.get("angle_deg", np.full(run.n_frames, np.nan)), float)
+        sheet = obscured_spans(t_s, visible, angle_deg, params.perception)
+        if leader_path_csv is not None:
+            path, path_source = read_leader_path(leader_path_csv), "file"
+        else:
+            hidden = np.array([any(a <= t < b for a, b in sheet) for t in t_s], bool)
+            scale = logged_range_scale(run, range_m, params.perception, range_scale_given)
+            path = reconstruct(t_s, drive.camera_x_m, drive.camera_y_m, yaw, visible, scale.scale * range_m, angle_deg,
+                               ahead,
+                               view_deg=image_azimuths_deg(params.perception), hidden=hidden)
+            path_source = "log"
+    first = path.pose_at(0.0)
+    scenario = Scenario(
+        name=f"reenact-{run.path.name}", description=f"re-enactment of {run.path}",
+        duration_s=float(t_s[-1]), leader_start=Pose2D(*first), segments=(), sheet_raised_s=sheet,
+        leader_path=path, start=start)
+    if seed is None:
+        seed = int(summary.get("seed", 0)) if summary is not None else 0
+    return Reenactment(run, scenario, params, params_source, physics, camera, seed, path_source, scale), drive
+
+
+def comparison(reenactment: Reenactment, twin_columns: dict[str, np.ndarray]) -> Comparison:
+    """The run's log against the twin's, frame by frame."""
+    return compare_logs(reenactment.run.log, twin_columns)
+
+
+# ---------------------------------------------------------------- running it
+
+OUTPUTS = ("leader_path.csv", "compare.csv", "compare.png", "reenact.json", "reenact.mp4")
+"""The files ``reenact`` writes beside the twin's run folder ``twin/``; a rerun clears them first."""
+TWIN_DIR = "twin"
+
+
+def run_config(reenactment: Reenactment, *, save_frames: bool) -> RunConfig:
+    """The closed-loop run of a re-enactment: its scenario, captured at the logged times."""
+    return RunConfig(reenactment.scenario, reenactment.params, reenactment.camera, reenactment.seed,
+                     save_frames=save_frames, chassis=reenactment.physics,
+                     frame_times_s=reenactment.frame_times_s)
+
+
+def summary(reenactment: Reenactment, compared: Comparison) -> dict:
+    """``reenact.json``: what was re-enacted, how, and the comparison's numbers."""
+    numbers = compared.summary()
+    real_blind, twin_blind = compared.real_blind, compared.twin_blind
+    return {
+        "run": str(reenactment.run.path),
+        "params": reenactment.params_source,
+        "kalman": reenactment.params.tracker.enabled,
+        "physics": "model" if reenactment.physics is None else "[twin] table",
+        "seed": reenactment.seed,
+        "leader_path": reenactment.path_source,
+        "range_scale": None if reenactment.range_scale is None else reenactment.range_scale.scale,
+        "range_scale_source": None if reenactment.range_scale is None else reenactment.range_scale.source,
+        "range_scale_frames": None if reenactment.range_scale is None else reenactment.range_scale.frames,
+        "sheet_raised_s": [list(span) for span in reenactment.scenario.sheet_raised_s],
+        **numbers,
+        "first_blind_start_difference_s": (twin_blind[0][0] - real_blind[0][0] if real_blind and twin_blind else None),
+        "first_blind_length_difference_s": ((twin_blind[0][1] - twin_blind[0][0]) - (real_blind[0][1] - real_blind[0][0])
+                                            if real_blind and twin_blind else None),
+    }
+
+
+def reenact(run_dir: str | Path, out_dir: str | Path, *, params_file: Optional[str] = None,
+            preset_name: Optional[str] = None, leader_path_csv: Optional[str] = None, seed: Optional[int] = None,
+            range_scale_given: Optional[float] = None, video: bool = False, progress: bool = False
+            ) -> tuple[Reenactment, Comparison]:
+    """Re-enact ``run_dir`` into ``out_dir``: the twin's run in ``out_dir/twin``, the comparison beside it."""
+    from controller.runfolder import RunFolder
+    from twin.viz.plots import save_figure
+
+    reenactment, _ = prepare(run_dir, params_file=params_file, preset_name=preset_name,
+                             leader_path_csv=leader_path_csv, seed=seed, range_scale_given=range_scale_given)
+    out_dir = Path(out_dir)
+    with RunFolder(out_dir, clears=OUTPUTS) as folder:
+        result = run_and_write(run_config(reenactment, save_frames=video), out_dir / TWIN_DIR, plot=True,
+                               progress=progress)
+        compared = comparison(reenactment, result.columns)
+        reenactment.scenario.leader_path.write_csv(folder.part(out_dir / "leader_path.csv"))
+        compared.write_csv(folder.part(out_dir / "compare.csv"))
+        save_figure(compare_figure(compared, reenactment.run.path.name), folder.part(out_dir / "compare.png"))
+        (folder.part(out_dir / "reenact.json")).write_text(
+            json.dumps(json_ready(summary(reenactment, compared)), indent=2) + "\n", encoding="utf-8")
+        if video:
+            write_video(reenactment, result, compared, folder.part(out_dir / "reenact.mp4"))
+        folder.commit()
+    return reenactment, compared
+
+
+def compare_figure(compared: Comparison, title: str):
+    """``compare.png``: the real log against the twin's, range, angle, duties and visibility against time."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    table, t = compared.table, compared.table["t_s"]
+    fig = Figure(figsize=(9, 8.5))
+    axes = fig.subplots(4, 1, sharex=True)
+    for ax, column, unit in ((axes[0], "range_m", "raw range, m"), (axes[1], "angle_deg", "raw angle, deg")):
+        for which, style in (("real", "o"), ("twin", "x")):
+            seen = table[f"{which}_visible"]
+            ax.plot(t[seen], table[f"{which}_{column}"][seen], style, ms=3, label=f"{which} (2019 log)" if
+                    which == "real" else "twin")
+        ax.set_ylabel(unit)
+        ax.legend(loc="best", fontsize=8)
+    for column, color in (("duty_left", "tab:blue"), ("duty_right", "tab:red")):
+        axes[2].plot(t, table[f"real_{column}"], "-", color=color, label=f"real {column}")
+        axes[2].plot(t, table[f"twin_{column}"], "--", color=color, label=f"twin {column}")
+    axes[2].set_ylabel("duty")
+    axes[2].legend(loc="best", fontsize=7, ncol=2)
+    axes[3].step(t, table["real_visible"].astype(float) + 0.02, where="post", label="real")
+    axes[3].step(t, table["twin_visible"].astype(float) - 0.02, where="post", label="twin")
+    axes[3].set_ylabel("ball seen")
+    axes[3].set_xlabel("t, s")
+    axes[3].legend(loc="best", fontsize=8)
+    fig.suptitle(f"{title}: visibility agrees on {100 * compared.visibility_agreement:.0f} % of frames")
+    return fig
+
+
+def write_video(reenactment: Reenactment, result: RunResult, compared: Comparison, path: Path) -> None:
+    """``reenact.mp4``: the recorded onboard frame | the twin's | the twin's mask | both logs' lines."""
+    from twin.viz.video import RunVideo, upscale
+
+    real_frames, table = reenactment.run.camera, compared.table
+    fps = 1.0 / max(float(np.median(np.diff(table["t_s"]))), 1e-3)
+    with RunVideo(path, fps) as video:
+        for i, t in enumerate(table["t_s"]):
+            twin_frame = np.asarray(result.frames[i])
+            real = np.asarray(real_frames[i]) if real_frames is not None else np.zeros_like(twin_frame)
+            lines = [f"t {t:.2f} s   left: the 2019 car, right: the twin"]
+            for which in ("real", "twin"):
+                seen = bool(table[f"{which}_visible"][i])
+                sight = (f"{table[f'{which}_range_m'][i]:.2f} m {table[f'{which}_angle_deg'][i]:+.1f} deg"
+                         if seen else "no ball")
+                lines += [f"{which}: {sight}",
+                          f"  duty L {table[f'{which}_duty_left'][i]:.2f}  R {table[f'{which}_duty_right'][i]:.2f}"]
+            video.add(upscale(real, 240), twin_frame, np.asarray(result.masks[i]), lines)
+
+
+# ---------------------------------------------------------------- the report's claims over seeds
+
+CLAIM_COLUMNS = ("kalman", "seed", "found_again", "lost_once", "lost_at_end", "blind_s", "rms_range_error_m",
+                 "mean_range_m")
+"""``claims.csv``: one row per closed-loop run of the re-enacted scenario."""
+
+
+def seed_runs(reenactment: Reenactment, seeds: int) -> list[dict]:
+    """The re-enacted scenario with the filter on and off, ``seeds`` runs each, on the camera's own clock.
+
+    Unlike ``reenact``, which captures at the logged times, each run draws its frame times (the log's
+    median rate, the camera's jitter) and its sensor noise from its seed, so the runs differ as
+    repeated drives would (Section VI's claims, counted).
+    """
+    from twin.run_outcomes import outcomes
+
+    if seeds < 1:
+        raise ValueError(f"--seeds: must be >= 1, got {seeds}")
+    t_s = np.asarray(reenactment.frame_times_s)
+    camera = replace(reenactment.camera, rate_hz=float(1.0 / np.median(np.diff(t_s))))
+    rows = []
+    for kalman in (True, False):
+        params = reenactment.params.with_kalman(kalman)
+        for seed in range(seeds):
+            result = run(RunConfig(reenactment.scenario, params, camera, seed, chassis=reenactment.physics))
+            happened = outcomes(result.columns)
+            rows.append({"kalman": kalman, "seed": seed, **{k: happened[k] for k in ("found_again", "lost_once",
+                                                                                      "blind_s")},
+                         **{k: result.summary[k] for k in ("lost_at_end", "rms_range_error_m", "mean_range_m")}})
+    return rows
+
+
+def claims_text(rows: list[dict]) -> list[str]:
+    """The claims' lines: found again (Wilson 95 %) and the range error against r_d (bootstrap 95 %)."""
+    from twin.sweep.aggregate import bootstrap_mean, newcombe, wilson
+
+    lines, found = [], {}
+    for kalman in (True, False):
+        mine = [r for r in rows if r["kalman"] == kalman]
+        lost = [r for r in mine if r["lost_once"]]
+        found[kalman] = wilson(sum(r["found_again"] for r in lost), len(lost))
+        error = bootstrap_mean([r["rms_range_error_m"] for r in mine])
+        lines.append(f"filter {'on ' if kalman else 'off'}: lost the truck in {len(lost)} of {len(mine)} runs, "
+                     f"found it again in {found[kalman].text('.2f')} of those; rms range error against r_d "
+                     f"{error.text('.3f')} m")
+    lines.append(f"found again, filter on minus off: {newcombe(found[True], found[False]).text('+.2f')}")
+    return lines

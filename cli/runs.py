@@ -1,0 +1,206 @@
+"""``twin replay-duties``, ``reenact`` and ``make-scenario``: recorded runs on the twin (``calibration.runs``).
+
+    twin replay-duties data/real_runs/leftTurnKalman --out out/replay_ltk [--params my_car.toml]
+    twin reenact data/real_runs/leftTurnKalman --out out/reenact_ltk --video
+    twin make-scenario data/real_runs/leftTurnKalman --name left-turn-2019
+
+``replay-duties`` writes ``replay.csv``, ``by_duty.csv`` and ``replay.png`` and prints the table by duty
+pair; ``reenact`` writes the twin's run folder ``OUT/twin`` and, beside it, ``leader_path.csv``,
+``compare.csv``, ``compare.png``, ``reenact.json`` (and ``reenact.mp4``); ``make-scenario`` writes a
+scenario file. Bad input raises ``ValueError``, which ``twin`` turns into one line and exit code 2.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import re
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from twin.sim.pose import Pose2D
+
+if TYPE_CHECKING:
+    from calibration.runs.ball_disc import RangeScale
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _positive(text: str) -> int:
+    value = _seed(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError("must be >= 1")
+    return value
+
+
+def _span_text(spans: list) -> str:
+    return ", ".join(f"{start:.2f} s for {length:.2f} s" for start, length in spans) or "none"
+
+
+def _scale_text(scale: RangeScale) -> str:
+    """The range scale and where it came from (``calibration.runs.ball_disc.RangeScale``)."""
+    why = {"frames": f"the ball's disc over {scale.frames} of the run's frames",
+           "given": "--range-scale", "no frames": "the run has no frames to measure it on",
+           "few frames": f"{scale.frames} frame(s) with a disc: too few to measure it"}[scale.source]
+    return f"{scale.scale:.3f} ({why})"
+
+
+def _claims(args: argparse.Namespace, out: Path) -> int:
+    import csv
+
+    from calibration.runs.reenact import CLAIM_COLUMNS, claims_text, prepare, seed_runs
+    from controller.runfolder import RunFolder
+
+    reenactment, _ = prepare(args.run_dir, params_file=args.params, preset_name=args.preset,
+                             leader_path_csv=args.leader_path, range_scale_given=args.range_scale)
+    rows = seed_runs(reenactment, args.seeds)
+    lines = [f"{args.run_dir} re-enacted over seeds 0-{args.seeds - 1} ({reenactment.params_source}, physics "
+             f"{'model' if reenactment.physics is None else '[twin] table'}, truck path from the "
+             f"{reenactment.path_source}"
+             + ("" if reenactment.range_scale is None else f", logged range x {_scale_text(reenactment.range_scale)}")
+             + ")", *claims_text(rows)]
+    with RunFolder(out, clears=("claims.csv", "claims.md")) as folder:
+        with open(folder.part(out / "claims.csv"), "w", newline="", encoding="utf-8") as f:
+            writer = csv.DictWriter(f, CLAIM_COLUMNS)
+            writer.writeheader()
+            writer.writerows(rows)
+        folder.part(out / "claims.md").write_text("\n\n".join(lines) + "\n", encoding="utf-8")
+        folder.commit()
+    print("\n".join(lines))
+    print(f"wrote {out / 'claims.csv'}, {out / 'claims.md'}")
+    return 0
+
+
+def _reenact(args: argparse.Namespace) -> int:
+    from calibration.runs.reenact import reenact, summary
+
+    out = args.out or Path("out") / "reenact" / Path(args.run_dir).resolve().name
+    if args.seeds is not None:
+        return _claims(args, out)
+    reenactment, compared = reenact(args.run_dir, out, params_file=args.params, preset_name=args.preset,
+                                    leader_path_csv=args.leader_path, seed=args.seed,
+                                    range_scale_given=args.range_scale, video=args.video, progress=not args.quiet)
+    s = summary(reenactment, compared)
+    print(f"{args.run_dir}: re-enacted with {s['params']} (filter {'on' if s['kalman'] else 'off'}), physics "
+          f"{s['physics']}, truck path from the {s['leader_path']}, seed {s['seed']}")
+    if reenactment.range_scale is not None:
+        print(f"ball placed at the logged range x {_scale_text(reenactment.range_scale)}")
+    print(f"visibility agrees on {100 * s['visibility_agreement']:.1f} % of {s['frames']} frames; "
+          f"both see the ball in {s['both_visible_frames']}")
+    print(f"blind spans: real {_span_text(s['real_blind_spans'])}; twin {_span_text(s['twin_blind_spans'])}")
+    print(f"RMS over frames both see: range {s['rms_range_m']:.3f} m, angle {s['rms_angle_deg']:.2f} deg, "
+          f"duty left {s['rms_duty_left']:.3f}, right {s['rms_duty_right']:.3f}")
+    print(f"final range: real {s['real_final_range_m']:.2f} m, twin {s['twin_final_range_m']:.2f} m")
+    print(f"wrote {out}")
+    return 0
+
+def _start(text: str) -> Pose2D:
+    try:
+        x_m, y_m, yaw_deg = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y,YAW_DEG (m, m, deg), got {text!r}") from None
+    if not all(math.isfinite(v) for v in (x_m, y_m, yaw_deg)):
+        raise argparse.ArgumentTypeError(f"expected finite numbers, got {text!r}")
+    return Pose2D(x_m, y_m, yaw_deg)
+
+
+def _replay_duties(args: argparse.Namespace) -> int:
+    from calibration.runs.replay_duties import (MIN_BIN_FRAMES, START, TOLERANCE_DPS, TOLERANCE_FRAC, bins_verdict,
+                                           format_bins, replay_run, write_replay)
+    from twin.sim.camera_config import CameraConfig
+    from twin.sim.command_params import command_params
+    from twin.sim.chassis_params import model_chassis
+
+    choice, physics = command_params(args.params, args.preset)
+    params, physics = choice.params, physics or model_chassis()
+    camera = CameraConfig(latency_s=args.latency)
+    start = START if args.start is None else args.start
+    replay = replay_run(args.run_dir, physics=physics, perception=params.perception, camera=camera,
+                        start=start, seed=args.seed)
+    print(f"{args.run_dir}: {len(replay.columns['t_s'])} frames replayed on the twin "
+          f"(latency {camera.latency_s:g} s, from ({start.x_m:g}, {start.y_m:g}) m, {start.yaw_deg:g} deg)")
+    print(format_bins(replay.bins))
+    print(f"within: the twin's true median within {100 * TOLERANCE_FRAC:g} % (or {TOLERANCE_DPS:g} deg/s) of the "
+          f"real car's, judged where the run has >= {MIN_BIN_FRAMES} frames with a rate")
+    print(bins_verdict(replay.bins))
+    bumped = int(replay.columns["twin_bumped"].sum())
+    if bumped:
+        print(f"warning: the twin's follower touched the room in {bumped} frames; try another --start")
+    for path in write_replay(replay, args.out or Path("out") / "replay" / Path(args.run_dir).resolve().name):
+        print(f"wrote {path}")
+    return 0
+
+
+def _make_scenario(args: argparse.Namespace) -> int:
+    from calibration.runs.scenario_make import make_scenario
+    from twin.scenario.scenario_files import SCENARIO_DIR, write_scenario
+
+    out = args.out or SCENARIO_DIR
+    if not re.fullmatch(r"[a-z0-9][a-z0-9_-]*", args.name):
+        raise ValueError(f"--name {args.name!r}: expected lower-case letters, digits, '-' and '_' (a file name)")
+    if not out.is_dir():
+        raise ValueError(f"--out {out}: no such folder")
+    from twin.scenario.catalog import INVENTED, SCENARIOS
+
+    if args.name in INVENTED or (args.name in SCENARIOS and out.resolve() != SCENARIO_DIR.resolve()):
+        raise ValueError(f"--name {args.name!r}: a scenario of that name exists already "
+                         + ("(an invented one)" if args.name in INVENTED else f"(in {SCENARIO_DIR})")
+                         + "; two scenarios of one name would break every command that lists them")
+    scenario = make_scenario(args.source, args.name, args.description)
+    path = write_scenario(scenario, out, f"Written by `twin make-scenario {args.source} --name {args.name}` "
+                                         "(calibration/runs/scenario_make.py): regenerate it, do not edit it.")
+    print(f"{scenario.name}: {scenario.duration_s:.2f} s, "
+          + (f"truck path of {len(scenario.leader_path.t_s)} rows" if scenario.leader_path is not None
+             else f"{len(scenario.segments)} segment(s)")
+          + f", {len(scenario.sheet_raised_s)} sheet span(s); wrote {path}")
+    return 0
+
+
+def add_commands(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``replay-duties``, ``reenact`` and ``make-scenario`` (importing nothing heavy: ``twin --help`` reads it)."""
+    rep = subparsers.add_parser("replay-duties", help="a run's logged duties on the twin, open loop: yaw rate "
+                                                      "from both cameras' frames, per frame and by duty pair")
+    rep.add_argument("run_dir", type=Path, help="run folder: telemetry.csv (2019 or this project's) and frames.npz")
+    rep.add_argument("--out", type=Path, help="output folder (default out/replay/RUN_NAME)")
+    rep.add_argument("--preset", help="controller preset the params start from (default paper)")
+    rep.add_argument("--params", type=Path, help="params file on top of its own preset line, else of --preset: its "
+                                                 "[twin] table sets the car's physics, its [perception] the camera's "
+                                                 "field of view (Eq. 13)")
+    rep.add_argument("--latency", type=float, default=0.1, help="logged frame to motors, s (default 0.1)")
+    rep.add_argument("--start", type=_start,
+                     help="X,Y,YAW_DEG where the twin's follower starts (default: the room's south-west, facing "
+                          "north-east, calibration.runs.replay_duties.START)")
+    rep.add_argument("--seed", type=int, default=0, help="seed of the twin camera's noise (default 0)")
+    rep.set_defaults(handler=_replay_duties)
+
+    cmd = subparsers.add_parser("reenact", help="a recorded run in closed loop along its truck's path, "
+                                                "compared with its log frame by frame")
+    cmd.add_argument("run_dir", type=Path, help="run folder: the 2019 car's, `follower-car run`'s or `twin run`'s")
+    cmd.add_argument("--out", type=Path, help="output folder (default out/reenact/RUN_NAME)")
+    cmd.add_argument("--preset", help="controller preset (default: the run's params.toml, else flown2019)")
+    cmd.add_argument("--params", help="params file on top of its own preset line, else of --preset, else of "
+                                      "flown2019; its [twin] table sets the physics (default: the model's)")
+    cmd.add_argument("--seed", type=_seed, help="seed of the sensor noise (default: the run's own, else 0)")
+    cmd.add_argument("--leader-path", help="leader_path.csv to move the truck along instead of rebuilding it")
+    cmd.add_argument("--range-scale", type=float, help="multiply the logged range by this to place the ball "
+                                                        "(default: measured on the run's frames, calibration/runs/ball_disc.py)")
+    cmd.add_argument("--video", action="store_true", help="also write reenact.mp4 (real | twin | mask | logs)")
+    cmd.add_argument("--seeds", type=_positive, help="instead: N closed-loop runs with the filter on and N with it "
+                                                     "off, on the camera's own clock; claims.csv and claims.md")
+    cmd.add_argument("--quiet", action="store_true", help="no progress bar")
+    cmd.set_defaults(handler=_reenact)
+
+    make = subparsers.add_parser("make-scenario", help="a scenario data file from a recorded run folder (its "
+                                                       "truck path, start, sheet) or an overhead circle's TOML")
+    make.add_argument("source", type=Path, help="run folder, or an overhead calibration .toml with [circle.truck]")
+    make.add_argument("--name", required=True, help="the scenario's name (`twin run NAME`)")
+    make.add_argument("--description", help="one line for `twin list`")
+    make.add_argument("--out", type=Path, help="folder of NAME.toml (default: the twin's twin/scenario/scenario_data)")
+    make.set_defaults(handler=_make_scenario)

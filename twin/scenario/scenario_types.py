@@ -1,0 +1,84 @@
+"""A scenario as data: where the cars start, the leader's program of segments, the sheet's schedule.
+
+A scenario is where the two cars start, the leader's program (a list of segments of
+mean speed and turn radius, reached by pulsing the toy's binary controls) and when the
+black sheet is held up. The filter on or off is not part of a scenario: it is the
+controller's ``tracker.enabled`` (``twin run --no-kalman``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Optional
+
+from twin.sim.pose import LeaderCommand, Pose2D
+
+if TYPE_CHECKING:
+    from twin.scenario.faults import FaultConfig
+    from twin.sim.leader_path_file import LeaderPath
+    from twin.sim.world import WorldOptions
+
+START_RANGE_M = 0.75
+"""Camera-to-ball range at the start (the filter assumes 1 m, Section V step 6)."""
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A stretch of the leader's program."""
+
+    duration_s: float
+    speed_mps: float = 0.0
+    turn_radius_m: float = math.inf
+    """Positive to the left, ``inf`` straight."""
+
+    @property
+    def command(self) -> LeaderCommand:
+        return LeaderCommand(self.speed_mps, self.turn_radius_m)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One test: start poses, the leader's program, the sheet's schedule."""
+
+    name: str
+    description: str
+    duration_s: float
+    leader_start: Pose2D
+    segments: tuple[Segment, ...]
+    sheet_raised_s: tuple[tuple[float, float], ...] = ()
+    """(from, to) times when the black sheet hides the ball."""
+    world: Optional[WorldOptions] = None
+    """The scene besides the cars and the room; the default ``WorldOptions()`` when None (built only
+    when the scenario runs, so listing the scenarios compiles nothing)."""
+    leader_path: Optional[LeaderPath] = None
+    """A recorded path the truck follows instead of ``segments`` (a re-enacted run's)."""
+    start: Optional[Pose2D] = None
+    """Where the follower starts; None: behind the leader (``follower_start``)."""
+    faults: Optional[FaultConfig] = None
+    """What goes wrong in this test (``twin.scenario.faults``); a run's own faults take its place."""
+    source: Optional[str] = None
+    """Where a data scenario's numbers came from (a recorded run, an overhead calibration); None: invented."""
+
+    @property
+    def follower_start(self) -> Pose2D:
+        """``start``, or behind the leader, facing it, the ball START_RANGE_M ahead of the camera."""
+        if self.start is not None:
+            return self.start
+        from twin.sim.world import camera_and_ball_offsets_m  # read from the models when a run starts
+
+        camera_ahead_m, ball_behind_m = camera_and_ball_offsets_m()
+        yaw = math.radians(self.leader_start.yaw_deg)
+        back = START_RANGE_M + camera_ahead_m + ball_behind_m
+        return Pose2D(self.leader_start.x_m - back * math.cos(yaw),
+                      self.leader_start.y_m - back * math.sin(yaw), self.leader_start.yaw_deg)
+
+    def command_at(self, t_s: float) -> LeaderCommand:
+        """The leader's command at ``t_s`` (stopped after the last segment)."""
+        for segment in self.segments:
+            if t_s < segment.duration_s:
+                return segment.command
+            t_s -= segment.duration_s
+        return LeaderCommand()
+
+    def sheet_raised(self, t_s: float) -> bool:
+        return any(start <= t_s < end for start, end in self.sheet_raised_s)

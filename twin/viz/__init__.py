@@ -1,0 +1,1 @@
+"""What people look at: plots, videos, the rendered runs and the report."""
