@@ -1,6 +1,7 @@
 # make run         - set everything up from the lock, run the default headless scenario into out/
 # make test        - set everything up from the lock, lint, run the test suite
 # make bench       - set everything up, print the benchmark tables (and write them to out/bench/)
+# make docs        - build the documentation site (strict) into out/site
 # make golden      - rewrite tests/data/golden/ after a deliberate change of physics or rendering
 # make lock        - refresh uv.lock (and deploy/requirements-car.txt) to the newest versions pyproject allows
 # make test-latest - the suite in .venv-latest, against the newest versions pyproject allows (not the lock)
@@ -16,7 +17,7 @@ UV := $(TOOLS)/bin/uv
 export UV_PYTHON_DOWNLOADS := never
 export UV_PROJECT_ENVIRONMENT := $(VENV)
 
-.PHONY: setup gl browser run test lint bench golden clean scenarios lock test-latest
+.PHONY: setup gl browser run test lint docs bench golden clean scenarios lock test-latest
 
 $(UV):
 	@test -n "$(PYTHON)" || { echo "make: no python3.11 or python3 on PATH" >&2; exit 1; }
@@ -58,6 +59,9 @@ test-latest: $(UV)
 	@scripts/ensure-chromium.sh
 	FOLLOWER_LATEST=1 .venv-latest/bin/python -m pytest
 
+docs: setup
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
+
 golden: gl
 	$(BIN)/python -m pytest tests/test_golden_telemetry.py -q --regenerate-golden
 
@@ -66,6 +70,7 @@ bench: gl
 	$(BIN)/python -m benchmarks.twin
 	$(BIN)/python -m benchmarks.sweep
 	$(BIN)/python -m benchmarks.calibration
+	$(BIN)/python -m benchmarks.env
 
 clean:
 	rm -rf $(VENV) .venv-latest $(TOOLS) out build *.egg-info .pytest_cache .hypothesis

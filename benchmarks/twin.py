@@ -119,6 +119,19 @@ def circle_config() -> RunConfig:
     return RunConfig(get_scenario("circle"), preset("paper"), CameraConfig(rate_hz=CIRCLE_HZ))
 
 
+def viewed_realtime_factor(config: RunConfig) -> float:
+    """The closed loop's real-time factor while it streams to the web viewer, unpaced (``--speed max``), no
+    browser connected (the viewer's start is not in the loop's time); its URL lines are not printed."""
+    from contextlib import redirect_stdout
+    from io import StringIO
+
+    from twin.viz.live_view import LiveView
+    from twin.viz.web_viewer import ViewOptions
+
+    with redirect_stdout(StringIO()), LiveView(ViewOptions(connect_timeout_s=0), speed=None) as live:
+        return run(config, observer=live).summary["realtime_factor"]
+
+
 def _timed(parts: dict[str, float], part: str, method: Callable) -> Callable:
     """``method``, adding its wall time to ``parts[part]``."""
     def timed(*args, **kwargs):
@@ -202,6 +215,7 @@ def main() -> None:
     duration_s = config.run_duration_s
     frame = f"{config.camera.width_px}x{config.camera.height_px}"
     closed = max(run(config).summary["realtime_factor"] for _ in range(REPEATS))
+    viewed = max(viewed_realtime_factor(config) for _ in range(REPEATS))
     new_s, frames, loop_parts_s = min((frame_loop_s(config, SUPPLY_BLOCK_STEPS) for _ in range(REPEATS)),
                                       key=lambda result: result[0])
     old_s = min(frame_loop_s(config, 1)[0] for _ in range(REPEATS))
@@ -220,6 +234,8 @@ def main() -> None:
     lines = [
         *table_head("twin (best of 3; 2 ms steps)", "previous / floor"),
         table_row(f"closed loop, 30 s circle, {frame}, {CIRCLE_HZ:g} Hz, run()", f"{closed:.0f}x", "", "100x real time"),
+        table_row("  streamed to the web viewer (--view --speed max, no browser)", f"{viewed:.0f}x",
+                  f"{closed:.0f}x without, same run", ""),
         table_row(f"  frame loop ({frames} frames)", _x(new_s, duration_s),
              f"{_x(old_s, duration_s)} previous; floor {_x(floor_s, duration_s)}", ""),
         *(table_row(f"    {name}", f"{1e3 * seconds:.0f} ms", f"{100 * seconds / new_s:.0f} % of the loop", "")

@@ -23,7 +23,7 @@ from typing import Optional, Sequence
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 """128 + SIGINT, what a shell reports for a command stopped by Ctrl-C."""
-COMMAND_MODULES = ("cli.run", "cli.drive", "cli.sweep", "cli.fit", "cli.runs", "cli.overhead")
+COMMAND_MODULES = ("cli.run", "cli.view", "cli.drive", "cli.sweep", "cli.fit", "cli.runs", "cli.overhead")
 """Modules with ``add_commands(subparsers)``, one per command group, in the order ``twin --help`` lists them."""
 
 

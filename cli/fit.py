@@ -16,6 +16,8 @@ import sys
 from pathlib import Path
 from typing import Optional
 
+from twin.sim.limits import MAX_SEED, check_seed
+
 
 def _base(args: argparse.Namespace):
     """The controller's params (``--params`` on top of its preset line, else of ``--preset``) and the twin's
@@ -54,6 +56,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     from calibration.runs.replay_duties import bins_verdict, format_bins
     from calibration.fit.target_table import format_table
 
+    check_seed(args.seed, "--seed")
     _check_can_write(args.out, "--out")
     _check_can_write(args.report, "--report")
     measurements_path = args.measurements or DEFAULT_MEASUREMENTS
@@ -154,7 +157,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     _add_base_options(cal, "params file to start from: its [twin] table and controller tables")
     cal.add_argument("--out", type=Path, help="write the complete params file here")
     cal.add_argument("--report", type=Path, help="write the table and the fitted parameters as JSON here")
-    cal.add_argument("--seed", type=int, default=0, help="seed of the camera renders' noise (default 0)")
+    cal.add_argument("--seed", type=int, default=0, help=f"seed of the camera renders' noise, 0-{MAX_SEED} (default 0)")
     cal.add_argument("--quiet", action="store_true", help="no progress bar")
     cal.set_defaults(handler=_calibrate)
 

@@ -14,9 +14,12 @@ from __future__ import annotations
 import argparse
 import math
 import re
+import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Optional
 
+from cli.controller_option import add_controller_option
+from twin.sim.limits import MAX_SEED, MAX_SEED_RUNS, check_seed
 from twin.sim.pose import Pose2D
 
 if TYPE_CHECKING:
@@ -25,18 +28,18 @@ if TYPE_CHECKING:
 
 def _seed(text: str) -> int:
     try:
+        return check_seed(int(text), "seed")
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"expected a whole number in 0-{MAX_SEED}, got {text[:40]!r}") from err
+
+
+def _seed_runs(text: str) -> int:
+    try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
-
-
-def _positive(text: str) -> int:
-    value = _seed(text)
-    if value == 0:
-        raise argparse.ArgumentTypeError("must be >= 1")
+        value = 0
+    if not 1 <= value <= MAX_SEED_RUNS:
+        raise argparse.ArgumentTypeError(f"expected a whole number in 1-{MAX_SEED_RUNS}, got {text[:40]!r}")
     return value
 
 
@@ -78,6 +81,15 @@ def _claims(args: argparse.Namespace, out: Path) -> int:
     return 0
 
 
+def _controller_spec(text: Optional[str]) -> Optional[str]:
+    """``--controller``'s spec resolved (its file made absolute), or None; one line when it cannot be found."""
+    if text is None:
+        return None
+    from controller.loader import resolve
+
+    return resolve(text).spec
+
+
 def _reenact(args: argparse.Namespace) -> int:
     from calibration.runs.reenact import reenact, summary
 
@@ -86,7 +98,9 @@ def _reenact(args: argparse.Namespace) -> int:
         return _claims(args, out)
     reenactment, compared = reenact(args.run_dir, out, params_file=args.params, preset_name=args.preset,
                                     leader_path_csv=args.leader_path, seed=args.seed,
-                                    range_scale_given=args.range_scale, video=args.video, progress=not args.quiet)
+                                    range_scale_given=args.range_scale, video=args.video,
+                                    progress=not args.quiet and sys.stderr.isatty(),
+                                    controller=_controller_spec(args.controller))
     s = summary(reenactment, compared)
     print(f"{args.run_dir}: re-enacted with {s['params']} (filter {'on' if s['kalman'] else 'off'}), physics "
           f"{s['physics']}, truck path from the {s['leader_path']}, seed {s['seed']}")
@@ -113,47 +127,78 @@ def _start(text: str) -> Pose2D:
 
 def _replay_duties(args: argparse.Namespace) -> int:
     from calibration.runs.replay_duties import (MIN_BIN_FRAMES, START, TOLERANCE_DPS, TOLERANCE_FRAC, bins_verdict,
-                                           format_bins, replay_run, write_replay)
+                                           format_bins, format_frame_fit, frame_fit, replay_run, run_yaw_deg,
+                                           write_replay)
     from twin.sim.camera_config import CameraConfig
     from twin.sim.command_params import command_params
     from twin.sim.chassis_params import model_chassis
+    from twin.sim.room import check_on_floor
 
+    out = args.out or Path("out") / "replay" / Path(args.run_dir).resolve().name
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: is a file, expected a folder")
+    start = START if args.start is None else args.start
+    check_on_floor(start.x_m, start.y_m, "--start")
     choice, physics = command_params(args.params, args.preset)
     params, physics = choice.params, physics or model_chassis()
-    camera = CameraConfig(latency_s=args.latency)
-    start = START if args.start is None else args.start
+    if args.overhead is not None and (args.video_offset is None or not args.overhead.is_file()):
+        raise ValueError(f"--overhead {args.overhead}: no such file" if args.video_offset is not None else
+                         "--overhead needs --video-offset (the clip's [alignment] log_offset_s)")
+    camera = CameraConfig(latency_s=args.latency, pair_lag_s=args.pair_lag)
     replay = replay_run(args.run_dir, physics=physics, perception=params.perception, camera=camera,
                         start=start, seed=args.seed)
     print(f"{args.run_dir}: {len(replay.columns['t_s'])} frames replayed on the twin "
-          f"(latency {camera.latency_s:g} s, from ({start.x_m:g}, {start.y_m:g}) m, {start.yaw_deg:g} deg)")
+          f"(latency {camera.latency_s:g} s, pair lag {camera.pair_lag_s:g} s, from ({start.x_m:g}, {start.y_m:g}) m, "
+          f"{start.yaw_deg:g} deg)")
     print(format_bins(replay.bins))
     print(f"within: the twin's true median within {100 * TOLERANCE_FRAC:g} % (or {TOLERANCE_DPS:g} deg/s) of the "
           f"real car's, judged where the run has >= {MIN_BIN_FRAMES} frames with a rate")
     print(bins_verdict(replay.bins))
+    print(format_frame_fit(frame_fit(replay.columns), run_yaw_deg(replay)))
+    if args.overhead is not None:
+        _print_against_video(args, replay)
     bumped = int(replay.columns["twin_bumped"].sum())
     if bumped:
         print(f"warning: the twin's follower touched the room in {bumped} frames; try another --start")
-    for path in write_replay(replay, args.out or Path("out") / "replay" / Path(args.run_dir).resolve().name):
+    for path in write_replay(replay, out):
         print(f"wrote {path}")
     return 0
 
 
+def _print_against_video(args: argparse.Namespace, replay) -> None:
+    """The replayed follower against the overhead video's: position after the best rigid move, turn over the run."""
+    import numpy as np
+
+    from calibration.overhead import tracks as overhead
+
+    cols = replay.columns
+    check = overhead.turn_against_video(overhead.read_table(args.overhead, overhead.TRACK_COLUMNS), args.video_offset,
+                                        cols["t_s"], np.column_stack([cols["twin_x_m"], cols["twin_y_m"]]),
+                                        cols["twin_yaw_deg"])
+    (a0, a1), (b0, b1) = check.windows_s
+    print(f"overhead video: the replayed follower {100 * check.fit.rms_m:.1f} cm RMS off the video's after the best "
+          f"rigid move ({check.fit.frames} video frames); turn from log {a0:.2f}-{a1:.2f} s to {b0:.2f}-{b1:.2f} s "
+          f"(directions of travel): twin {check.path_turn_deg:+.1f} deg, video {check.video_turn_deg:+.1f}")
+
+
 def _make_scenario(args: argparse.Namespace) -> int:
     from calibration.runs.scenario_make import make_scenario
-    from twin.scenario.scenario_files import SCENARIO_DIR, write_scenario
+    from twin.scenario.scenario_files import SCENARIO_DIR, user_scenario_dir, write_scenario
 
-    out = args.out or SCENARIO_DIR
     if not re.fullmatch(r"[a-z0-9][a-z0-9_-]*", args.name):
         raise ValueError(f"--name {args.name!r}: expected lower-case letters, digits, '-' and '_' (a file name)")
-    if not out.is_dir():
-        raise ValueError(f"--out {out}: no such folder")
+    if args.out is not None and not args.out.is_dir():
+        raise ValueError(f"--out {args.out}: no such folder")
+    out = args.out or user_scenario_dir()
     from twin.scenario.catalog import INVENTED, SCENARIOS
 
-    if args.name in INVENTED or (args.name in SCENARIOS and out.resolve() != SCENARIO_DIR.resolve()):
+    if args.name in INVENTED or (args.name in SCENARIOS and not (out / f"{args.name}.toml").is_file()):
         raise ValueError(f"--name {args.name!r}: a scenario of that name exists already "
-                         + ("(an invented one)" if args.name in INVENTED else f"(in {SCENARIO_DIR})")
+                         + ("(an invented one)" if args.name in INVENTED else
+                            f"(in {SCENARIO_DIR} or {user_scenario_dir()})")
                          + "; two scenarios of one name would break every command that lists them")
     scenario = make_scenario(args.source, args.name, args.description)
+    out.mkdir(parents=True, exist_ok=True)
     path = write_scenario(scenario, out, f"Written by `twin make-scenario {args.source} --name {args.name}` "
                                          "(calibration/runs/scenario_make.py): regenerate it, do not edit it.")
     print(f"{scenario.name}: {scenario.duration_s:.2f} s, "
@@ -174,10 +219,16 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
                                                  "[twin] table sets the car's physics, its [perception] the camera's "
                                                  "field of view (Eq. 13)")
     rep.add_argument("--latency", type=float, default=0.1, help="logged frame to motors, s (default 0.1)")
+    rep.add_argument("--overhead", type=Path, help="the run's overhead_track.csv (twin overhead-track): compare the "
+                                                   "replayed follower with the video's")
+    rep.add_argument("--video-offset", type=float, help="video time minus log time, s (the clip's log_offset_s)")
+    rep.add_argument("--pair-lag", type=float, default=0.0,
+                     help="frames delivered in pairs: the second of a pair is this much older at its logged time, s "
+                          "(twin.sim.camera_config.CameraConfig.pair_lag_s; the 2019 frames fit 0.05; default 0)")
     rep.add_argument("--start", type=_start,
                      help="X,Y,YAW_DEG where the twin's follower starts (default: the room's south-west, facing "
                           "north-east, calibration.runs.replay_duties.START)")
-    rep.add_argument("--seed", type=int, default=0, help="seed of the twin camera's noise (default 0)")
+    rep.add_argument("--seed", type=_seed, default=0, help=f"seed of the twin camera's noise, 0-{MAX_SEED} (default 0)")
     rep.set_defaults(handler=_replay_duties)
 
     cmd = subparsers.add_parser("reenact", help="a recorded run in closed loop along its truck's path, "
@@ -187,14 +238,17 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     cmd.add_argument("--preset", help="controller preset (default: the run's params.toml, else flown2019)")
     cmd.add_argument("--params", help="params file on top of its own preset line, else of --preset, else of "
                                       "flown2019; its [twin] table sets the physics (default: the model's)")
-    cmd.add_argument("--seed", type=_seed, help="seed of the sensor noise (default: the run's own, else 0)")
+    cmd.add_argument("--seed", type=_seed, help=f"seed of the sensor noise, 0-{MAX_SEED} (default: the run's own, "
+                                                 "else 0)")
     cmd.add_argument("--leader-path", help="leader_path.csv to move the truck along instead of rebuilding it")
     cmd.add_argument("--range-scale", type=float, help="multiply the logged range by this to place the ball "
                                                         "(default: measured on the run's frames, calibration/runs/ball_disc.py)")
     cmd.add_argument("--video", action="store_true", help="also write reenact.mp4 (real | twin | mask | logs)")
-    cmd.add_argument("--seeds", type=_positive, help="instead: N closed-loop runs with the filter on and N with it "
-                                                     "off, on the camera's own clock; claims.csv and claims.md")
+    cmd.add_argument("--seeds", type=_seed_runs, help="instead: N closed-loop runs with the filter on and N with it "
+                                                      f"off (N at most {MAX_SEED_RUNS}), on the camera's own clock; "
+                                                      "claims.csv and claims.md")
     cmd.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_controller_option(cmd)
     cmd.set_defaults(handler=_reenact)
 
     make = subparsers.add_parser("make-scenario", help="a scenario data file from a recorded run folder (its "
@@ -202,5 +256,8 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     make.add_argument("source", type=Path, help="run folder, or an overhead calibration .toml with [circle.truck]")
     make.add_argument("--name", required=True, help="the scenario's name (`twin run NAME`)")
     make.add_argument("--description", help="one line for `twin list`")
-    make.add_argument("--out", type=Path, help="folder of NAME.toml (default: the twin's twin/scenario/scenario_data)")
+    make.add_argument("--out", type=Path, help="folder of NAME.toml (default: your scenarios' folder, "
+                                               "$XDG_DATA_HOME/follower-twin/scenarios or ~/.local/share/follower-twin/"
+                                               "scenarios, which every command reads; `twin run PATH.toml` runs "
+                                               "a file anywhere)")
     make.set_defaults(handler=_make_scenario)

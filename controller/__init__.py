@@ -10,7 +10,8 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-_HOMES = {"Command": "controller.follower", "Follower": "controller.follower", "Params": "controller.params",
+_HOMES = {"Command": "controller.interface", "Controller": "controller.interface", "Follower": "controller.follower",
+          "SafeController": "controller.safety_layer", "Params": "controller.params",
           "load_params": "controller.params", "preset": "controller.params", "save_params": "controller.params",
           "Detection": "controller.perception", "detect": "controller.perception"}
 

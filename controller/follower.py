@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import math
 from numbers import Real
-from typing import Any, NamedTuple, Optional
+from typing import Any, Optional
 
 import numpy as np
 
+from controller.interface import Command
 from controller.params import Params, preset
 from controller.perception import Detection, detect
 from controller.steering import STOP, STOP_COAST_LIMIT, STOP_NO_BALL, Duties, steer, stop
@@ -23,17 +24,8 @@ MAX_ABS_TIME_S = 1e12
 with 0.1 ms to spare, and no step of the filter can overflow (Eq. 16 squares dt)."""
 
 
-class Command(NamedTuple):
-    """What one step commands, and why."""
-
-    duty_left: float
-    duty_right: float
-    record: TelemetryRecord
-    detection: Detection
-
-
 class Follower:
-    """The car's brain. Feed it frames with their capture times; send its duties to the motors.
+    """The car's brain, a ``controller.interface.Controller``. Feed it frames with their capture times; send its duties to the motors.
 
     With the filter on, every frame predicts and a visible ball updates; the law steers
     from the filter. Once the ball has been out of sight for longer than

@@ -95,6 +95,11 @@ def _window_mask(
     return near & (score[r0:r1, c0:c1] >= threshold), r0, c0
 
 
+def search_radius_px(p: PerceptionParams, width: int, height: int) -> float:
+    """Eq. 11's R_s: ``mask_radius_frac`` of the frame's mean side, in pixels."""
+    return p.mask_radius_frac * (width + height) / 2.0
+
+
 def not_visible(peak_score: float = 0.0, mask: Optional[np.ndarray] = None) -> Detection:
     """A detection that saw no ball."""
     return Detection(False, peak_score, 0.0, 0.0, 0, 0.0, 0.0, 0.0, 0.0, mask)
@@ -131,8 +136,8 @@ def detect(frame: np.ndarray, params: Params | PerceptionParams | None = None,
     peak_score = float(peak) / scale
     if peak_score < p.p_min:
         return not_visible(peak_score, np.zeros((height, width), bool) if with_mask else None)
-    radius_px = p.mask_radius_frac * (width + height) / 2.0
-    window, r0, c0 = _window_mask(score, yp, xp, p.alpha_rel * float(peak), radius_px, p.mask_metric)
+    window, r0, c0 = _window_mask(score, yp, xp, p.alpha_rel * float(peak), search_radius_px(p, width, height),
+                                  p.mask_metric)
     area_px = int(np.count_nonzero(window))
     if p.position == "centroid":
         rows, cols = np.nonzero(window)

@@ -291,12 +291,18 @@ def load_run(run_dir: str | Path) -> RecordedRun:
     path = Path(run_dir)
     check_complete(path)
     csv_path = path / CSV_NAME
-    if not csv_path.is_file():
+    if not os.path.lexists(csv_path):
         raise ValueError(f"{path}: no {CSV_NAME} (a run folder holds {NPZ_NAME} and {CSV_NAME})")
     log, is_2019 = project_columns(read_telemetry(csv_path))
     for needed in ("t_s", "visible", "duty_left", "duty_right"):
         if needed not in log:
             raise ValueError(f"{csv_path}: missing column {needed!r}")
+    for name in ("duty_left", "duty_right"):
+        duty = np.asarray(log[name], float)
+        bad = ~((duty >= 0) & (duty <= 1))
+        if bad.any():
+            raise ValueError(f"{csv_path}:{int(np.argmax(bad)) + 2}: {name} is {float(duty[bad][0]):g}, "
+                             "expected a PWM duty in [0, 1] (Eq. 5)")
     log["visible"] = log["visible"].astype(bool)
     if not os.path.lexists(path / NPZ_NAME):
         return RecordedRun(path, log, None, None, is_2019)

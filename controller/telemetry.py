@@ -14,6 +14,8 @@ from typing import Any, Iterable, Mapping, Optional, Sequence
 
 import numpy as np
 
+from controller.tomlfile import read_text_file
+
 
 @dataclass(frozen=True)
 class TelemetryRecord:
@@ -66,11 +68,14 @@ class TelemetryRecord:
     command_angle_deg: float
     """Eq. 21, phi_s."""
     stop_reason: str
-    """Why the step commanded a stop: "" (the law steered), ``coast_limit``, ``no_ball``, ``not_finite``."""
+    """Why the step commanded a stop: "" (the law steered), ``coast_limit``, ``no_ball``, ``not_finite``,
+    ``controller_error`` (``controller.safety_layer``), or a controller's own reason."""
 
 
 COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(TelemetryRecord))
 """The controller's columns, in file order."""
+MAX_TELEMETRY_BYTES = 128 << 20
+"""A telemetry.csv is at most 128 MiB (an hour at 15 Hz is about 25 MB); a larger one is refused unread."""
 
 _KINDS = {f.name: f.type for f in fields(TelemetryRecord)}
 TEXT_COLUMNS: frozenset[str] = frozenset(name for name, kind in _KINDS.items() if kind == "str")
@@ -212,15 +217,11 @@ def _parse_rows(reader: Any, source: str) -> dict[str, np.ndarray]:
 def read_telemetry(path: str | Path) -> dict[str, np.ndarray]:
     """Columns of a telemetry CSV as arrays (bool, int64, float64, or object for ``TEXT_COLUMNS``).
 
-    A file that is not UTF-8, empty, ragged, or with a cell that does not fit its column
-    raises ``ValueError`` ``path:line: ...``.
+    A file that is not a regular one (a FIFO, a folder), larger than ``MAX_TELEMETRY_BYTES``, not UTF-8,
+    empty, ragged, or with a cell that does not fit its column raises ``ValueError`` ``path:line: ...``.
     """
-    path = Path(path)
-    try:
-        with open(path, encoding="utf-8", newline="") as f:
-            return _parse(f, str(path))
-    except UnicodeDecodeError:
-        raise ValueError(f"{path}: not UTF-8 text; expected a telemetry CSV") from None
+    text = read_text_file(Path(path), "telemetry", MAX_TELEMETRY_BYTES, expected="a telemetry CSV")
+    return parse_telemetry(text, str(path))
 
 
 def parse_telemetry(text: str, source: str = "telemetry") -> dict[str, np.ndarray]:

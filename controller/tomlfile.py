@@ -30,22 +30,25 @@ def brief(value: Any) -> str:
     return text if len(text) <= BRIEF_CHARS else f"{text[:BRIEF_CHARS]}... ({len(text)} chars)"
 
 
-def read_text_file(path: Path, what: str, limit_bytes: int = MAX_TOML_BYTES) -> str:
+def read_text_file(path: Path, what: str, limit_bytes: int = MAX_TOML_BYTES, *, expected: str = "a TOML file") -> str:
     """The UTF-8 text (a leading byte-order mark dropped) of the regular file ``path``.
 
     Any problem is a ``ValueError`` starting with the path: a missing file, a folder, a FIFO,
     a device or other non-regular file (``controller.regularfile.open_regular``: refused before a
-    byte is read), a file above ``limit_bytes``, text that is not UTF-8. A symlink is followed.
+    byte is read), a file above ``limit_bytes`` (refused unread), text that is not UTF-8. A symlink is followed.
     """
-    fd = open_regular(path, what=what, expected="a TOML file")
+    fd = open_regular(path, what=what, expected=expected)
     with os.fdopen(fd, "rb") as file:
-        data = file.read(limit_bytes + 1)
-    if len(data) > limit_bytes:
+        size = os.fstat(file.fileno()).st_size
+        data = b"" if size > limit_bytes else file.read(size + 1)  # a buffer of the file's size, not the limit's
+        if len(data) > size:  # its size is not its length (growing, or a /proc file): read on up to the limit
+            data += file.read(limit_bytes + 1 - len(data))
+    if size > limit_bytes or len(data) > limit_bytes:
         raise ValueError(f"{path}: larger than {limit_bytes} bytes, too large for a {what} file")
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
-        raise ValueError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start}), expected a TOML file") from None
+        raise ValueError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start}), expected {expected}") from None
 
 
 def load_toml(path: str | Path, build: Callable[[dict[str, Any]], T], what: str) -> T:
@@ -83,12 +86,34 @@ def _cut(message: str, limit: int = 4 * BRIEF_CHARS) -> str:
 
 # ---------------------------------------------------------------- writing
 
+_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+"""TOML's short escapes in a basic string."""
+
+
+def _escaped_char(char: str, quoted: bool) -> str:
+    """One character of TOML text: a control character (U+0000-U+001F, U+007F) escaped, a lone surrogate
+    (a file name's undecodable byte) as U+FFFD, in a ``quoted`` string also the quote and the backslash."""
+    code = ord(char)
+    if 0xD800 <= code <= 0xDFFF:
+        return "\ufffd"
+    if quoted and char in _ESCAPES:
+        return _ESCAPES[char]
+    if code < 0x20 and char != "\t" or code == 0x7F:
+        return f"\\u{code:04X}"
+    return char
+
+
+def toml_comment(text: str) -> str:
+    """``text`` as TOML comment lines (``# ...``), each ending in a newline; a comment may hold no control character."""
+    return "".join("# " + "".join(_escaped_char(c, False) for c in line) + "\n" for line in text.splitlines())
+
+
 def toml_value(value: Any) -> str:
     """One value as TOML: a bool, a string, a float (``repr``, so it reads back exactly), an integer or a list."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return '"' + "".join(_escaped_char(c, True) for c in value) + '"'
     if isinstance(value, float):
         return repr(value)
     if isinstance(value, int):
@@ -110,7 +135,7 @@ def dumps_tables(tables: Mapping[str, Mapping[str, Any]], header: Optional[str] 
     watchdog_s = 0.4
     buttons_pull_up = false
     """
-    comment = "".join(f"# {line}\n" for line in header.splitlines()) + "\n" if header else ""
+    comment = toml_comment(header) + "\n" if header else ""
     blocks = ["".join([f"[{name}]\n", *(f"{k} = {toml_value(v)}\n" for k, v in values.items())])
               for name, values in tables.items()]
     keys = "".join(f"{k} = {toml_value(v)}\n" for k, v in (top or {}).items())

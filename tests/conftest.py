@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -9,6 +10,7 @@ import pytest
 from twin.sim.gl import choose_backend
 
 choose_backend()  # before any test module imports MuJoCo
+os.environ["XDG_DATA_HOME"] = tempfile.mkdtemp(prefix="follower-twin-tests-")  # no user's scenarios in the tests
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -112,3 +112,35 @@ def test_claims_state_their_verdicts(tmp_path):
                         ({"kind": "rate", "outcome": "rms", "tests": ["on", "of"]}, "no test named 'of'")]:
         with pytest.raises(ValueError, match=phrase):
             check_claims({"claim": [bad]}, {"on", "off"}, set(rows[0]))
+
+
+def _overlaps(boxes):
+    return any(a.overlaps(b) for i, a in enumerate(boxes) for b in boxes[i + 1:])
+
+
+def test_plot_is_a_readable_grid_without_overlapping_labels():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from twin.sweep.aggregate import plot_axis
+
+    rows = [{"status": "ok", "test": name, "found_again": i % 2 == 0, "lost_at_end": False, "bumped": False,
+             "rms_range_error_m": 0.1 + 0.01 * i, "blind_s": 0.5 * i, "seed": i}
+            for name in ("circle-kalman", "left-turn-kalman", "left-turn-no-kalman", "sporadic-obscuration-kalman",
+                         "sporadic-obscuration-no-kalman") for i in range(4)]
+    fig = plot_axis("test", group(_table(rows), "test"))
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    width, height = fig.get_size_inches() * 110
+    assert width < 1400 and width / height < 2.5  # a grid, not five panels in a row
+    panels = [ax for ax in fig.axes if ax.get_visible() and ax.axison]
+    assert len(panels) == 5 and len({round(ax.get_position().y0, 2) for ax in panels}) == 2
+    for ax in panels:
+        for ticks in (ax.get_xticklabels(), ax.get_yticklabels()):
+            boxes = [t.get_window_extent(renderer) for t in ticks if t.get_visible() and t.get_text()]
+            assert not _overlaps(boxes)
+    labels = [t for ax in panels for t in ax.get_yticklabels() if t.get_visible() and t.get_text()]
+    assert {t.get_text() for t in labels} >= {"left-turn-no-kalman", "sporadic-obscuration-no-kalman"}
+    assert all(t.get_rotation() == 0 for t in labels)  # names read level
+    boxes = [ax.get_tightbbox(renderer) for ax in panels]
+    assert not _overlaps(boxes)  # no panel's labels run into another

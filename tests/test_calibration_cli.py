@@ -124,5 +124,5 @@ def test_motion_fit_from_logged_runs(tmp_path, capsys):
     params = load_params(out)
     assert printed_value(printed, "speed_full_mps    (s_R)     =") == pytest.approx(params.motion.speed_full_mps, abs=1e-4)
     assert "frames above the dead band" in printed
-    with pytest.raises(OSError):
+    with pytest.raises(ValueError, match="missing.csv: no such telemetry file"):
         _run("motion-fit", str(tmp_path / "missing.csv"))

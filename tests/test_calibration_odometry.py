@@ -111,3 +111,29 @@ def test_bad_input_is_refused():
         estimate_yaw(np.zeros((2, 60, 80, 3), np.uint8), [0.0, math.nan])
     with pytest.raises(ValueError, match="window_frames"):
         OdometryConfig(window_frames=3)
+
+
+def test_a_weak_match_is_kept_only_where_a_triangle_of_frames_vouches_for_it():
+    """NCC between min_weak_ncc and min_ncc: kept when the three pairs of a triangle close within outlier_deg."""
+    from calibration.runs.odometry import PairMatch, kept_matches
+    config = OdometryConfig()
+    matches = [PairMatch(0, 1, 1.0, 0.9, 0), PairMatch(1, 2, 9.0, 0.55, 0), PairMatch(0, 2, 10.3, 0.5, 0),
+               PairMatch(2, 3, 8.0, 0.6, 0), PairMatch(1, 3, 30.0, 0.6, 0),  # 9 + 8 is not 30: no triangle
+               PairMatch(3, 4, 1.0, 0.4, 0)]  # below min_weak_ncc
+    kept = {(m.first, m.second) for m in kept_matches(matches, config)}
+    assert kept == {(0, 1), (1, 2), (0, 2)}
+
+
+def test_the_2019_pivot_entered_at_speed_reads_its_rate_not_a_pairs_small_shift(real_runs):
+    """leftTurnKalman frames 20-32 (the first pivot, 0.26 / 1.0, entered at full speed): the matches across a
+    pair of frames score 0.45-0.7; kept through their triangles, every rate reads 40-70 deg/s where the
+    confident pairs alone gave two-frame segments reading 12-19 (a pair's 1 deg shift over 0.08 s)."""
+    with np.load(real_runs / "leftTurnKalman" / "frames.npz") as npz:
+        frames = npz["camera"][16:36]
+    import csv
+    with open(real_runs / "leftTurnKalman" / "telemetry.csv", newline="") as f:
+        t_s = np.array([float(row["time_s"]) for row in csv.DictReader(f)])[16:36]
+    rates = estimate_yaw(frames, t_s).yaw_rate_dps[20 - 16:31 - 16]
+    assert np.all((rates > 40.0) & (rates < 70.0)), rates
+    strict = estimate_yaw(frames, t_s, config=OdometryConfig(min_weak_ncc=0.7)).yaw_rate_dps[24 - 16:33 - 16]
+    assert np.nanmax(strict) < 25.0

@@ -151,3 +151,26 @@ def test_a_run_without_frames_places_the_ball_at_the_logged_range(real_runs, tmp
     shutil.copy(real_runs / "sporadicObscurationNoKalman" / "telemetry.csv", tmp_path / "telemetry.csv")
     reenactment, _ = prepare(tmp_path)
     assert reenactment.range_scale == RangeScale(1.0, 0, "no frames")
+
+
+@pytest.mark.slow
+def test_the_re_enactments_page_video_and_figure(tmp_path):
+    from tests.browser import page_problems
+    from tests.videos import read_video
+    from twin.viz.panels import TITLE_HEIGHT_PX
+    from twin.viz.video import HALF_WIDTH_PX, OVERHEAD_SIZE_PX
+
+    config = RunConfig(get_scenario("sporadic-obscuration"), seed=3, duration_s=4.0, preset_name="paper")
+    run_and_write(config, tmp_path / "run", plot=False)
+    reenact(tmp_path / "run", tmp_path / "re", video=True)
+    problems = page_problems(tmp_path / "re" / "index.html")
+    assert problems["title"] == "re-enactment of run"
+    assert [src for src, _ in problems["images"]] == ["compare.png", "twin/range_angle.png"]
+    assert [v[0] for v in problems["videos"]] == ["reenact.mp4"]
+    assert not problems["broken_images"] and not problems["broken_videos"] and not problems["bad_links"]
+    frames, _ = read_video(tmp_path / "re" / "reenact.mp4")
+    # The recorded car's path (white) is drawn on the floor, and grows: below the legend, left half.
+    overhead = [f[TITLE_HEIGHT_PX + 140:TITLE_HEIGHT_PX + OVERHEAD_SIZE_PX[0], :HALF_WIDTH_PX] for f in frames]
+    at_start = np.all(overhead[0] > 235, axis=2)  # the scale bar's white, there from the start
+    white = [int((np.all(o > 235, axis=2) & ~at_start).sum()) for o in overhead]
+    assert 20 < white[len(white) // 2] < white[-1], white[::10]

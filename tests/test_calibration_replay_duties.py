@@ -43,6 +43,7 @@ def test_replay_of_the_2019_pivot(real_runs, tmp_path, capsys):
     assert main(["replay-duties", str(run), "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "21 frames replayed" in printed and "0.26    1.00" in printed
+    assert "per frame, twin minus real over the run's" in printed and "yaw over the run: twin +" in printed
     frames = read_telemetry(out / "replay.csv")
     assert tuple(frames) == FRAME_COLUMNS and len(frames["t_s"]) == 21
     assert np.array_equal(frames["frame"], np.arange(40, 61))
@@ -98,6 +99,8 @@ def test_bad_run_folders_get_one_line(real_runs, tmp_path, capsys):
     assert "in [0, 1]" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["replay-duties", str(bad_duty), "--start", "1,2"])
+    assert main(["replay-duties", str(bad_duty), "--overhead", str(bad_duty / "telemetry.csv")]) == 2
+    assert "--video-offset" in capsys.readouterr().err
 
 
 def test_the_model_meets_the_pivot_the_section3_fit_misses(real_runs, tmp_path):
@@ -120,3 +123,57 @@ def test_the_verdict_judges_nothing_without_a_bin_of_enough_frames():
     assert bins_verdict(few) == f"target: no duty bin with >= {MIN_BIN_FRAMES} real frames: not judged"
     assert bins_verdict([{"judged": True, "within_true": True}, *few]).startswith("target: 1 of 1 duty bins")
     assert bins_verdict([{"judged": True, "within_true": False}]).endswith(": NOT met")
+
+
+def test_frames_delivered_in_pairs_give_the_twin_the_runs_small_and_large_shifts(real_runs, tmp_path):
+    """leftTurnKalman frames 30-71 (the approach, then the pivot at 0.26 / 1.0): the real frames' single-frame
+    yaws alternate small / large (std 3.9 deg in the steady pivot). Rendered at the logged times, the twin's do
+    not (std 1.6); rendered at the paired capture times (pair lag 0.05 s) they do, and the frame-by-frame
+    difference falls by more than a third."""
+    run = _cut_2019_run(real_runs, tmp_path, 30, 71)
+    spread, error = {}, {}
+    for lag in (0.0, 0.05):
+        replay = replay_run(run, camera=CameraConfig(pair_lag_s=lag))
+        steady = np.arange(len(replay.columns["t_s"])) >= 44 - 30
+        real, twin = replay.real.pair_yaw_deg, replay.twin.pair_yaw_deg
+        both = steady & replay.real.pair_consistent & replay.twin.pair_consistent
+        spread[lag], error[lag] = np.nanstd(twin[steady]), np.sqrt(np.mean((twin - real)[both] ** 2))
+        real_spread = np.nanstd(real[steady])
+    assert spread[0.0] < 0.5 * real_spread and spread[0.05] == pytest.approx(real_spread, rel=0.2)
+    assert error[0.05] < 0.7 * error[0.0]
+
+
+def test_frame_fit_is_the_rms_over_consistent_frames_and_their_pivot_part():
+    from calibration.runs.replay_duties import frame_fit
+    columns = {"real_yaw_rate_dps": np.array([50.0, 50.0, np.nan, 0.0, 10.0]),
+               "real_pair_consistent": np.array([True, True, True, True, False]),
+               "duty_left": np.array([0.26, 0.26, 0.26, 1.0, 0.26]), "duty_right": np.array([1.0, 1.0, 1.0, 1.0, 1.0]),
+               "twin_true_yaw_rate_dps": np.array([53.0, 46.0, 40.0, 2.0, 99.0]),
+               "twin_yaw_rate_dps": np.array([50.0, np.nan, 40.0, 1.0, 99.0])}
+    fit = frame_fit(columns)
+    assert fit.frames == 3 and fit.pivot_frames == 2
+    assert fit.true_rms_dps == pytest.approx(np.sqrt((9 + 16 + 4) / 3))
+    assert fit.true_pivot_rms_dps == pytest.approx(np.sqrt((9 + 16) / 2))
+    assert fit.frames_rms_dps == pytest.approx(np.sqrt(1 / 2)) and fit.frames_pivot_rms_dps == 0.0
+
+
+def test_the_replay_against_a_video_of_itself_is_0_cm_off_and_turns_alike(real_runs, tmp_path, capsys):
+    """The replayed follower's own path, moved rigidly and 2 s later, as the overhead video's track: 0 cm after the
+    best rigid move, and the video's turn over the run is the twin's."""
+    from calibration.overhead import tracks as overhead
+
+    run = _cut_2019_run(real_runs, tmp_path, 30, 60)
+    assert main(["replay-duties", str(run), "--out", str(tmp_path / "first")]) == 0
+    frames = read_telemetry(tmp_path / "first" / "replay.csv")
+    angle = np.radians(30.0)
+    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    xy = np.column_stack([frames["twin_x_m"], frames["twin_y_m"]]) @ rot.T + [0.5, 1.0]
+    ones = np.ones(len(xy))
+    track = overhead.write_table(tmp_path / "overhead_track.csv", overhead.TRACK_COLUMNS,
+                                 np.column_stack([frames["t_s"] + 2.0, 0 * xy, ones, xy, ones]))
+    capsys.readouterr()
+    assert main(["replay-duties", str(run), "--out", str(tmp_path / "second"), "--overhead", str(track),
+                 "--video-offset", "2"]) == 0
+    line = [text for text in capsys.readouterr().out.splitlines() if text.startswith("overhead video")][0]
+    twin, video = (float(v) for v in line.split("twin ")[-1].split(" deg, video "))
+    assert "follower 0.0 cm RMS" in line and twin == pytest.approx(video, abs=0.1) and twin > 45.0

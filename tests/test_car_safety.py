@@ -48,12 +48,14 @@ def assert_faulted(board, logs, why):
 
 
 def test_an_exception_in_the_loop_stops_both_motors_at_once(board, logs, run_dir):
+    logs.set_level(logging.DEBUG, logger="controller.car")
     camera = ScriptedCamera(run_dir, error_at=10)
     assert make_car(board, camera).run() == 1
     latency_s = board.stopped_at(camera.failed_at) - camera.failed_at
     assert latency_s < SCHEDULER_SLACK_S  # measured 0.15 ms median when idle
     assert_faulted(board, logs, "RuntimeError: camera: capture timed out")
-    assert "Traceback" in logs.text  # the log has the whole story
+    with_traceback = [r.levelno for r in logs.records if r.exc_info]
+    assert with_traceback == [logging.DEBUG]  # the safe stop is one ERROR line; the whole story at DEBUG only
 
 
 def test_a_broken_frame_stops_both_motors_at_once(board, logs, run_dir):
@@ -137,8 +139,8 @@ class MiscalibratedFollower(Follower):
         return cmd._replace(duty_left=self.bad_duty)
 
 
-@pytest.mark.parametrize("bad_duty", [math.nan, 1.5, -0.2, math.inf])
-def test_a_duty_outside_0_1_or_nan_stops_both_motors(board, logs, run_dir, bad_duty):
+@pytest.mark.parametrize("bad_duty", [math.nan, math.inf])
+def test_a_duty_that_is_not_finite_stops_both_motors(board, logs, run_dir, bad_duty):
     followers = []
 
     def make_follower():
@@ -150,7 +152,17 @@ def test_a_duty_outside_0_1_or_nan_stops_both_motors(board, logs, run_dir, bad_d
     assert board.stopped_at(t_bad) - t_bad < SCHEDULER_SLACK_S  # measured 0.10 ms median when idle
     for bcm in (12, 13):
         assert all(0.0 <= v <= 1.0 for _, v in board.pin(bcm).changes)  # the bad value never reached a pin
-    assert_faulted(board, logs, f"bad duty: duty_left={bad_duty!r} is outside [0, 1]; both motors stopped")
+    assert_faulted(board, logs, "controller ")
+    assert "are not finite" in logs.text
+
+
+@pytest.mark.parametrize("bad_duty", [1.5, -0.2])
+def test_a_duty_outside_0_1_is_clipped_by_the_safety_layer(board, logs, run_dir, bad_duty):
+    camera = ScriptedCamera(run_dir, n_frames=20)
+    assert make_car(board, camera, make_follower=lambda: MiscalibratedFollower(bad_duty)).run() == 0
+    pwm = [v for bcm in (12, 13) for _, v in board.pin(bcm).changes]  # the enable pins
+    assert pwm and all(0.0 <= v <= 1.0 for v in pwm) and min(1.0, max(0.0, bad_duty)) in pwm
+    assert "safe stop" not in logs.text
 
 
 def test_motors_stay_off_until_the_first_frame(board, run_dir):

@@ -82,13 +82,13 @@ def test_latency_spikes_delay_the_commands_and_show_in_the_plot():
     late = cols["fault_latency_s"] > STEADY.latency_s + 1e-9
     assert 0.2 < late.mean() < 0.8 and np.allclose(cols["fault_latency_s"][late], STEADY.latency_s + 0.2)
     fig = range_angle_figure(cols, 0.45)
-    labels = {t.get_text() for t in fig.axes[0].get_legend().get_texts()}
+    labels = {t.get_text() for t in fig.legends[0].get_texts()}
     assert {"late command"} <= labels
 
 
 def test_the_plot_marks_lost_frames_and_a_weak_motor():
     cols = _run(stall_start_s=1.05, stall_duration_s=0.4, motor_factor=0.5, motor_fault_s=2.0)
-    labels = {t.get_text() for t in range_angle_figure(cols, 0.45).axes[0].get_legend().get_texts()}
+    labels = {t.get_text() for t in range_angle_figure(cols, 0.45).legends[0].get_texts()}
     assert {"frames lost before", "weak motor / battery"} <= labels
 
 

@@ -207,4 +207,25 @@ def test_hub_labels_go_together_and_are_checked_in_one_line(tmp_path):
     with pytest.raises(ValueError, match="go together; missing 'ball_over_hubs_px'"):
         _load_edited(tmp_path, "ball_over_hubs_px = [891, 271]\n", "")
     with pytest.raises(ValueError, match="stands over the hubs at no height"):
-        _load_edited(tmp_path, "ball_over_hubs_px = [891, 271]", "ball_over_hubs_px = [891, 900]")
+        _load_edited(tmp_path, "ball_over_hubs_px = [891, 271]", "ball_over_hubs_px = [891, 700]")
+
+
+def test_the_turn_against_the_video_counts_whole_revolutions_and_ignores_a_rigid_move():
+    """A path that drives straight, circles 1.5 turns and drives straight again, seen by the video rigidly moved
+    and turned 20 deg less in its circle: the path turns 540 deg, the video 520; where they agree, 0 cm off."""
+    t = np.arange(0.0, 12.0, 0.05)
+    def path(total_deg: float) -> tuple[np.ndarray, np.ndarray]:
+        heading = np.radians(np.clip((t - 3.0) / 6.0, 0.0, 1.0) * total_deg)
+        xy = np.cumsum(0.05 * 0.4 * np.column_stack([np.cos(heading), np.sin(heading)]), axis=0)
+        return xy, np.degrees(heading)
+    xy, heading = path(540.0)
+    video_xy, _ = path(520.0)
+    angle = math.radians(35.0)
+    rot = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+    def video(follower_xy: np.ndarray) -> np.ndarray:
+        return np.column_stack([t + 2.0, np.zeros((len(t), 3)), follower_xy @ rot.T + [1.0, -0.5], np.ones_like(t)])
+    check = ov.turn_against_video(video(video_xy), 2.0, t, xy, heading)
+    assert check.path_turn_deg == pytest.approx(540.0, abs=0.5)
+    assert check.video_turn_deg == pytest.approx(520.0, abs=0.5)
+    same = ov.turn_against_video(video(xy), 2.0, t, xy, heading)
+    assert same.fit.rms_m < 1e-9 and same.video_turn_deg == pytest.approx(540.0, abs=0.5)

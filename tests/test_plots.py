@@ -1,12 +1,15 @@
-"""twin/viz/plots.py: the figure's axes, labels and series, checked through matplotlib's objects."""
+"""twin/viz/plots.py: the figure's series through matplotlib's objects, and by pixels what a reader
+relies on: the 2-sigma band is filled, the blind spans are shaded."""
 import numpy as np
-from matplotlib.container import ErrorbarContainer
+import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import to_rgb
 
-from twin.viz.plots import fig5_figure, range_angle_figure
 from twin.run_summary import blind_spans
+from twin.viz.plots import BLIND_COLOR, FILTER_COLOR, fig5_figure, range_angle_figure
 
 
-def _cols(n=50, with_truth=True):
+def _cols(n=50, with_truth=True, kalman=True):
     t = np.arange(n) * 0.1
     visible = np.ones(n, bool)
     visible[10:15] = False
@@ -15,7 +18,8 @@ def _cols(n=50, with_truth=True):
         "t_s": t, "visible": visible, "range_m": np.where(visible, 0.7, 0.0),
         "angle_deg": np.where(visible, -3.0, 0.0), "kf_range_m": np.full(n, 0.68),
         "kf_angle_deg": np.full(n, -2.5), "kf_sigma_range_m": np.full(n, 0.05),
-        "kf_sigma_angle_deg": np.full(n, 1.0),
+        "kf_sigma_angle_deg": np.full(n, 1.0), "kalman_on": np.full(n, kalman),
+        "sheet_raised": np.r_[np.zeros(10, bool), np.ones(5, bool), np.zeros(n - 15, bool)],
     }
     if with_truth:
         cols["true_range_m"] = np.full(n, 0.66)
@@ -35,32 +39,66 @@ def test_range_angle_figure_has_every_series():
     assert ax_range.get_ylabel() == "range (m)" and ax_angle.get_ylabel() == "angle (deg)"
     assert ax_angle.get_xlabel() == "time (s)"
     for ax, truth, target in ((ax_range, 0.66, 0.45), (ax_angle, -2.0, 0.0)):
-        labels = [line.get_label() for line in ax.get_lines()]
-        assert {"measured", "true", "desired"} <= set(labels)
-        measured = next(l for l in ax.get_lines() if l.get_label() == "measured")
-        assert measured.get_marker() == "x" and len(measured.get_xdata()) == 35  # visible frames only
-        assert next(l for l in ax.get_lines() if l.get_label() == "true").get_ydata()[0] == truth
-        desired = next(l for l in ax.get_lines() if l.get_label() == "desired")
-        assert desired.get_linestyle() == "--" and desired.get_ydata()[0] == target
-        bars = [c for c in ax.containers if isinstance(c, ErrorbarContainer)]
-        assert len(bars) == 1 and bars[0].get_label() == "filter (2 sigma)"
-        spans = [p for p in ax.patches if p.get_label() in ("not visible", "_nolegend_")]
-        assert len(spans) == 2  # the two blind spans
+        lines = {line.get_label(): line for line in ax.get_lines()}
+        assert {"measured (the filter took it)", "true", "desired", "filter"} <= set(lines)
+        measured = lines["measured (the filter took it)"]
+        assert measured.get_marker() == "o" and len(measured.get_xdata()) == 35  # visible frames only
+        assert lines["true"].get_ydata()[0] == truth and lines["desired"].get_ydata()[0] == target
+        bands = [c for c in ax.collections if c.get_label() == "filter 2 sigma"]
+        assert len(bands) == 1
+        low, high = bands[0].get_paths()[0].vertices[:, 1].min(), bands[0].get_paths()[0].vertices[:, 1].max()
+        kf = 0.68 if ax is ax_range else -2.5
+        sigma = 0.05 if ax is ax_range else 1.0
+        assert (low, high) == pytest.approx((kf - 2 * sigma, kf + 2 * sigma))
+        labels = [p.get_label() for p in ax.patches]
+        assert labels.count("ball not seen") == 1 and labels.count("sheet raised") == 1
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "ball not seen" in legend and "filter 2 sigma" in legend
     assert fig.get_suptitle() == "circle"
 
 
-def test_errorbars_are_two_sigma():
-    fig = range_angle_figure(_cols(), 0.45)
-    bars = next(c for c in fig.axes[0].containers if isinstance(c, ErrorbarContainer))
-    segments = bars.lines[2][0].get_segments()
-    lengths = {round(float(s[1, 1] - s[0, 1]), 9) for s in segments}
-    assert lengths == {0.2}  # 2 x 2 sigma, sigma = 0.05 m
+def test_filter_off_draws_hollow_points_and_a_dashed_estimate():
+    ax = range_angle_figure(_cols(kalman=False), 0.45).axes[0]
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    assert lines["measured (steered on it raw)"].get_markerfacecolor() == "none"
+    assert lines["filter (off: not steering)"].get_linestyle() == "--"
 
 
-def test_fig5_layout_is_a_row_per_test():
-    runs = [(f"test {i}", _cols(with_truth=i % 2 == 0)) for i in range(5)]
+def _pixels(fig):
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].astype(float) / 255
+
+
+def _at(fig, ax, t_s, y):
+    """The RGB (0-1) of the figure's pixel at data point (t_s, y) of ``ax``."""
+    image = _pixels(fig)
+    x_px, y_px = ax.transData.transform((t_s, y))
+    return image[image.shape[0] - 1 - int(round(y_px)), int(round(x_px))]
+
+
+def test_the_band_is_filled_and_the_blind_spans_shaded_by_pixels():
+    cols = _cols(with_truth=False)
+    cols["range_m"][30] = 1.0  # room above the band
+    fig = range_angle_figure(cols, 0.45)
+    ax = fig.axes[0]
+    above = 0.9
+    band = _at(fig, ax, 2.5, 0.68 + 0.07)     # inside 2 sigma (0.10 m), away from the line and the points
+    outside = _at(fig, ax, 2.5, above)        # above the band: the axes' white
+    blind = _at(fig, ax, 1.25, above)         # in the first blind span, above the band
+    assert np.allclose(outside, 1.0, atol=0.02)
+    tint = (band - 1.0) / (np.array(to_rgb(FILTER_COLOR)) - 1.0)  # the share of the filter's colour
+    assert np.all(tint > 0.15) and np.all(tint < 0.4)
+    assert np.allclose(blind, to_rgb(BLIND_COLOR), atol=0.03)
+
+
+def test_fig5_layout_is_a_row_per_test_named_on_the_left():
+    runs = [(f"test {i}, filter on", _cols(with_truth=i % 2 == 0)) for i in range(5)]
     fig = fig5_figure(runs, 0.45)
     assert len(fig.axes) == 10
-    titles = [ax.get_title() for ax in fig.axes]
-    assert titles[:2] == ["test 0: range", "test 0: angle"] and titles[-1] == "test 4: angle"
-    assert "true" not in [l.get_label() for l in fig.axes[2].get_lines()]
+    rows = fig.subfigs
+    assert [r._supylabel.get_text() for r in rows] == [f"TEST {i}\nFILTER ON" for i in range(5)]
+    assert [ax.get_ylabel() for ax in rows[0].axes] == ["range (m)", "angle (deg)"]
+    assert "true" not in [line.get_label() for line in rows[1].axes[0].get_lines()]
+    width, height = fig.get_size_inches()
+    assert height > width  # a portrait page, as the report's

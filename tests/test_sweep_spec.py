@@ -49,7 +49,7 @@ def test_randomisation_is_drawn_per_seed_the_same_for_every_test():
      "fault.stall_start_s: 12.0 s is past the run's 10 s"),
     ({"test": [{"scenario": "straight", "duration_s": 3.0, "fault": {"motor_factor": 0.0, "motor_fault_s": 3.0}}]},
      "fault.motor_fault_s: 3.0 s is past the run's 3 s"),
-    ({"test": TEST, "seeds": 0}, "seeds: expected a count >= 1"),
+    ({"test": TEST, "seeds": 0}, "seeds: expected a whole number in 1-100000, got 0"),
     ({"seeds": 2}, "test: expected one or more [[test]] tables"),
     ({"test": TEST + TEST}, "makes the same runs as test a"),
 ])

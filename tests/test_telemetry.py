@@ -76,7 +76,7 @@ def test_a_broken_telemetry_file_is_named_in_the_error(tmp_path):
         read_telemetry(ragged)
     latin = tmp_path / "latin.csv"
     latin.write_bytes("t_s,visible\n0.0,\xe9\n".encode("latin-1"))
-    with pytest.raises(ValueError, match=r"latin\.csv: not UTF-8 text; expected a telemetry CSV"):
+    with pytest.raises(ValueError, match=r"latin\.csv: not UTF-8 text \(.*\), expected a telemetry CSV"):
         read_telemetry(latin)
 
 

@@ -292,3 +292,21 @@ def test_idle_renderers_of_a_world_dropped_from_the_cache_are_closed(monkeypatch
     OnboardCamera(penlight.model.ptr, CameraConfig(), np.random.default_rng(0)).close()
     assert all(entry[3] is not renderer for entry in camera_module._idle_renderers)
     assert renderer._gl_context is None
+
+
+def test_frames_delivered_in_pairs_are_captured_earlier_than_logged():
+    """Logged 0.08 / 0.12 s apart (the 2019 car): each frame after a short interval is the second of a pair and
+    was captured the pair lag earlier; the others at their log times; no lag gives the log times back."""
+    from twin.sim.onboard_camera import paired_capture_times
+    logged = np.round(np.cumsum(np.r_[0.1, np.tile([0.08, 0.12], 4)]), 3)
+    capture = paired_capture_times(logged, 0.05)
+    assert capture[1::2] == pytest.approx(logged[1::2] - 0.05) and np.array_equal(capture[::2], logged[::2])
+    assert np.diff(capture)[::2] == pytest.approx(np.full(4, 0.03))  # the pair's frames 0.03 s apart
+    assert np.array_equal(paired_capture_times(logged, 0.0), logged)
+    uneven = paired_capture_times([0.0, 0.1, 0.13, 0.15, 0.3], 0.09)  # two short intervals: one pair, then a frame
+    assert uneven == pytest.approx([0.0, 0.1, 0.1, 0.15, 0.3])  # never before the previous capture
+    for bad in ([0.2, 0.1, 0.3], [0.0, math.nan, 0.2]):
+        with pytest.raises(ValueError, match="frame times"):
+            paired_capture_times(bad, 0.05)
+    with pytest.raises(ValueError, match="pair_lag_s"):
+        CameraConfig(pair_lag_s=0.2)

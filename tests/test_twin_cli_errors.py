@@ -92,7 +92,7 @@ def test_motion_fit_refuses_a_broken_log(follower_log, tmp_path, capfd, edit, ph
 def test_motion_fit_refuses_a_log_that_is_not_utf8(follower_log, tmp_path, capfd):
     bad = tmp_path / "telemetry.csv"
     bad.write_bytes(follower_log.read_bytes().replace(b"t_s", b"t_\xe9s", 1))
-    assert _one_error_line(capfd, ["motion-fit", str(bad)]) == f"twin: {bad}: not UTF-8 text; expected a telemetry CSV"
+    assert _one_error_line(capfd, ["motion-fit", str(bad)]) == f"twin: {bad}: not UTF-8 text (invalid continuation byte at byte 2), expected a telemetry CSV"
 
 
 def test_motion_fit_refuses_the_2019_cars_log(real_runs, capfd):

@@ -6,13 +6,13 @@ from twin.sim.leader_path_file import LeaderPath, read_leader_path
 
 
 def test_leader_path_csv_round_trips_exactly(tmp_path):
-    path = LeaderPath(np.array([0.0, 0.1, 0.2]), np.array([1.0, 1.1, 1.3]), np.array([0.0, 0.1 / 3, 0.2]),
+    path = LeaderPath(np.array([0.0, 0.1, 0.2]), np.array([1.0, 1.01, 1.13]), np.array([0.0, 0.01 / 3, 0.02]),
                       np.array([0.0, 10.0, 179.5]), np.array([True, False, True]))
     path.write_csv(tmp_path / "leader_path.csv")
     back = read_leader_path(tmp_path / "leader_path.csv")
     for name in ("t_s", "x_m", "y_m", "yaw_deg", "seen"):
         assert getattr(back, name).tolist() == getattr(path, name).tolist()
-    assert path.pose_at(0.05) == pytest.approx((1.05, 0.1 / 6, 5.0))
+    assert path.pose_at(0.05) == pytest.approx((1.005, 0.01 / 6, 5.0))
 
 
 @pytest.mark.parametrize("text, message", [
@@ -21,6 +21,8 @@ def test_leader_path_csv_round_trips_exactly(tmp_path):
     ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n0.1,1,2,3,guessed\n", "column 'source'"),
     ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n0,1,2,3,seen\n", "increasing"),
     ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n", ">= 2 rows"),
+    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n0.1,9,2,3,seen\n", r":3: x_m, y_m \(9, 2\) is outside the room"),
+    ("t_s,x_m,y_m,yaw_deg,source\n0,1,2,3,seen\n0.1,1.5,2,3,seen\n", ":3: the truck would move at 5 m/s"),
 ])
 def test_a_bad_leader_path_file_is_one_line_naming_it(tmp_path, text, message):
     (tmp_path / "p.csv").write_text(text)

@@ -8,7 +8,9 @@ from controller.telemetry import read_telemetry
 from cli import main
 from tests.videos import read_video
 from controller.runlog import load_run
-from twin.viz.render import frame_rates_hz, load_run_frames, _pose
+from twin.viz.panels import TITLE_HEIGHT_PX
+from twin.viz.render import frame_rates_hz, load_run_frames, pose_between
+from twin.viz.video import FRAME_PANEL_SIZE_PX, HALF_WIDTH_PX, OVERHEAD_SIZE_PX, VIDEO_SIZE_PX
 
 
 @pytest.fixture(scope="module")
@@ -23,11 +25,20 @@ def test_run_video_has_a_frame_per_camera_frame(circle_run):
     rows = len(read_telemetry(circle_run / "telemetry.csv")["t_s"])
     assert fps == pytest.approx(12.0)
     assert len(frames) == rows and abs(rows - 4 * 12) <= 5      # duration x rate, the clock jitters
-    assert frames[0].shape == (240, 320 + 320 + 320 + 260, 3)   # overhead | onboard x4 | mask x4 | text
-    onboard = [f[:, 320:640].astype(int) for f in frames]
+    assert frames[0].shape == VIDEO_SIZE_PX + (3,)              # overhead | onboard x4, mask x4 over the log
+    below_title, frame_w = TITLE_HEIGHT_PX, FRAME_PANEL_SIZE_PX[1]
+    onboard = [f[below_title:below_title + FRAME_PANEL_SIZE_PX[0], HALF_WIDTH_PX:HALF_WIDTH_PX + frame_w].astype(int)
+               for f in frames]
     assert np.abs(onboard[0] - onboard[-1]).mean() > 2          # the onboard view changes
-    mask = [f[:, 640:960] for f in frames]
+    mask = [f[below_title:below_title + FRAME_PANEL_SIZE_PX[0], HALF_WIDTH_PX + frame_w:] for f in frames]
     assert any((m[..., 1] > 150).sum() > 20 for m in mask)      # the ball's mask is drawn (yellow)
+    # The follower's trail grows over the run: pixels of the overhead view turned towards its colour (more
+    # red, less blue: BGR as OpenCV reads them) since the first frame, below the legend.
+    overhead = [f[TITLE_HEIGHT_PX + 140:TITLE_HEIGHT_PX + OVERHEAD_SIZE_PX[0], :HALF_WIDTH_PX].astype(int)
+                for f in frames]
+    trail = [int(((o[..., 2] - overhead[0][..., 2] > 15) & (o[..., 0] - overhead[0][..., 0] < -15)).sum())
+             for o in overhead]
+    assert trail[len(trail) // 4] + 100 < trail[len(trail) // 2] < trail[-1] - 100, trail[::8]
     assert (circle_run / "range_angle.png").stat().st_size > 10_000
     assert json.loads((circle_run / "summary.json").read_text())["ball"] == "yellow"
 
@@ -39,8 +50,11 @@ def test_render_at_a_higher_overhead_rate(circle_run, tmp_path):
     rows = len(read_telemetry(circle_run / "telemetry.csv")["t_s"])
     assert fps == pytest.approx(36.0) and len(frames) == 3 * rows
     # Within one camera frame the onboard panel holds while the overhead view moves.
-    assert np.abs(frames[30][:, 330:630].astype(int) - frames[31][:, 330:630]).mean() < 1.0
-    assert np.abs(frames[30][:, :320].astype(int) - frames[32][:, :320]).mean() > 0.05
+    onboard = (slice(TITLE_HEIGHT_PX, TITLE_HEIGHT_PX + FRAME_PANEL_SIZE_PX[0]),
+               slice(HALF_WIDTH_PX + 10, HALF_WIDTH_PX + FRAME_PANEL_SIZE_PX[1] - 10))
+    assert np.abs(frames[30][onboard].astype(int) - frames[31][onboard]).mean() < 1.0
+    overhead = (slice(TITLE_HEIGHT_PX, None), slice(0, HALF_WIDTH_PX))
+    assert np.abs(frames[30][overhead].astype(int) - frames[32][overhead]).mean() > 0.05
 
 
 def test_render_needs_the_frames(tmp_path, capsys):
@@ -69,7 +83,7 @@ def test_render_reads_the_folder_through_runlog_and_refuses_what_it_refuses(circ
 
 def test_pose_interpolation_takes_the_short_way_round():
     cols = {"a_x_m": np.array([0.0, 1.0]), "a_y_m": np.array([0.0, 2.0]), "a_yaw_deg": np.array([170.0, -170.0])}
-    p = _pose(cols, "a", 0, 1, 0.5)
+    p = pose_between(cols, "a", 0, 1, 0.5)
     assert (p.x_m, p.y_m) == (0.5, 1.0) and p.yaw_deg == pytest.approx(180.0)
 
 
@@ -95,7 +109,13 @@ def test_report_runs_the_five_fig5_tests(tmp_path):
         assert summary["kalman"] is test.kalman and summary["scenario"] == test.scenario
     assert all((out / f.file).stat().st_size > 50_000 for f in REPORT_FIGURES)
     assert sorted(p.name for p in out.iterdir() if p.is_file()) == [".run.lock", "fig5.png", "fig5_2019.png",
-                                                                      "report.md"]
+                                                                      "index.html", "report.md"]
+    assert all((out / test.name / "index.html").is_file() for test in tests)  # each test's folder has its page
+    from tests.browser import page_problems
+
+    problems = page_problems(out / "index.html")  # report.md as a page, its figures and every test's page
+    assert [src for src, _ in problems["images"]] == [f.file for f in REPORT_FIGURES]
+    assert not problems["broken_images"] and not problems["bad_links"]
     assert all((out / test.name / "params.toml").is_file() for test in tests)  # each test can be rerun
     # Without the filter the left turn is lost for good (with it, see test_twin_run: seed-dependent).
     without = json.loads((out / "left-turn-no-kalman" / "summary.json").read_text())

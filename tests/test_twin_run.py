@@ -120,8 +120,8 @@ def test_cli_runs_and_prints_one_line(tmp_path, capsys):
     (["run", "straight", "--duration", "inf"], "--duration: must be in (0, 3600] s, got inf"),
     (["run", "straight", "--duration", "nan"], "--duration: must be in (0, 3600] s, got nan"),
     (["run", "straight", "--duration", "1e9"], "--duration: must be in (0, 3600] s, got 1000000000.0"),
-    (["run", "straight", "--seed", "-1"], "--seed: must be a whole number >= 0, got -1"),
-    (["run", "straight", "--overhead-factor", "0"], "--overhead-factor: must be a whole number >= 1, got 0"),
+    (["run", "straight", "--seed", "-1"], "--seed: expected a whole number in 0-4294967295, got -1"),
+    (["run", "straight", "--overhead-factor", "0"], "--overhead-factor: must be a whole number in 1-20, got 0"),
 ])
 def test_cli_errors_are_one_line_and_exit_2(argv, message, capsys, tmp_path):
     assert main(argv + ["--out", str(tmp_path), "--quiet"]) == 2

@@ -71,7 +71,7 @@ def test_a_scenario_file_round_trips_and_bad_files_are_one_line(tmp_path):
     straight = read_scenario(write_scenario(get_scenario("straight"), tmp_path, "x"))
     assert straight.segments[0].turn_radius_m == math.inf and straight.leader_start == get_scenario("straight").leader_start
     good = (SCENARIO_DIR / "circle-2019.toml").read_text()
-    for change, message in ((("duration_s = 30.0", "duration_s = -1.0"), "duration_s: must be > 0"),
+    for change, message in ((("duration_s = 30.0", "duration_s = -1.0"), "duration_s: must be in (0, 3600] s, got -1.0"),
                             (("speed_mps = 0.409", "speed_mps = nan"), "expected a finite number"),
                             (("name =", "nom = 1\nname ="), "unknown key(s) nom"),
                             (("[leader_start]", 'leader_path = "none.csv"\n[leader_start]'), "not both")):

@@ -1,43 +1,67 @@
-"""twin/viz/video.py: the MP4 read back with OpenCV has the right count, size and changing panels."""
+"""twin/viz/video.py: the 720p layout puts each panel in its slot under its title, and the MP4 read back
+with OpenCV has the right count, size and rate."""
 import numpy as np
 import pytest
 
 from tests.videos import read_video
-from twin.viz.video import RunVideo, compose, text_lines, upscale
+from twin.viz.panels import TITLE_BG, TITLE_HEIGHT_PX
+from twin.viz.video import (
+    FRAME_PANEL_SIZE_PX,
+    HALF_WIDTH_PX,
+    LOG_SIZE_PX,
+    OVERHEAD_SIZE_PX,
+    VIDEO_SIZE_PX,
+    RunVideo,
+    compose,
+)
 
-ROW = {"frame": 3, "t_s": 0.3, "duty_left": 0.5, "duty_right": 1.0, "visible": 1, "coasting": 0,
-       "kalman_on": 1, "kf_range_m": 0.7, "kf_angle_deg": -3.0, "range_m": 0.72, "angle_deg": -3.5,
-       "area_px": 20, "true_range_m": 0.69, "true_angle_deg": -2.9}
+SLOTS = {  # (top, left) of each title bar, and the size under it
+    "overhead": ((0, 0), OVERHEAD_SIZE_PX),
+    "left frame": ((0, HALF_WIDTH_PX), FRAME_PANEL_SIZE_PX),
+    "right frame": ((0, HALF_WIDTH_PX + FRAME_PANEL_SIZE_PX[1]), FRAME_PANEL_SIZE_PX),
+    "log": ((FRAME_PANEL_SIZE_PX[0] + TITLE_HEIGHT_PX, HALF_WIDTH_PX), LOG_SIZE_PX),
+}
 
 
-def test_upscale_is_nearest_neighbour():
-    img = np.arange(12, dtype=np.uint8).reshape(3, 4)
-    big = upscale(img, 12)
-    assert big.shape == (12, 16) and np.array_equal(big[::4, ::4], img) and np.array_equal(big[3, 3], img[0, 0])
+def _panels(values=(40, 80, 120, 160), titles=("Overhead", "Camera", "Mask", "Log")):
+    sizes = [size for _, size in SLOTS.values()]
+    return [(title, np.full(size + (3,), value, np.uint8)) for title, value, size in zip(titles, values, sizes)]
 
 
-def test_text_lines_say_what_the_overlay_lists():
-    text = "\n".join(text_lines(ROW, 10.0))
-    for needle in ("frame 3", "t 0.30 s", "10.0 Hz", "L 0.50", "R 1.00", "visible yes", "coasting no",
-                   "0.70 m", "0.72 m", "area 20 px", "true: 0.69 m"):
-        assert needle in text
+def test_compose_fills_each_slot_under_a_titled_bar():
+    frame = compose(*_panels())
+    assert frame.shape == VIDEO_SIZE_PX + (3,) == (720, 1280, 3)
+    for ((top, left), (height, width)), value in zip(SLOTS.values(), (40, 80, 120, 160)):
+        body = frame[top + TITLE_HEIGHT_PX:top + TITLE_HEIGHT_PX + height, left:left + width]
+        assert body.shape[:2] == (height, width) and np.all(body == value)
+        bar = frame[top:top + TITLE_HEIGHT_PX, left:left + width].astype(int)
+        text = np.any(np.abs(bar - TITLE_BG) > 60, axis=2)
+        assert text.sum() > 80  # the title's letters on the bar
+    blank = compose(*_panels(titles=("", "", "", "")))
+    assert np.all(blank[:TITLE_HEIGHT_PX, :HALF_WIDTH_PX] == TITLE_BG)  # no title, no text: the check can fail
+
+
+def test_compose_fits_a_wrong_sized_panel_to_its_slot():
+    panels = _panels()
+    panels[1] = ("Camera", np.full((10, 10, 3), 255, np.uint8))
+    frame = compose(*panels)
+    (top, left), (height, width) = SLOTS["left frame"]
+    body = frame[top + TITLE_HEIGHT_PX:top + TITLE_HEIGHT_PX + height, left:left + width]
+    assert np.all(body[:10, :10] == 255) and np.all(body[10:] == 0)
 
 
 def test_video_round_trip(tmp_path):
     path = tmp_path / "run.mp4"
-    n, fps = 25, 10
+    n, fps = 12, 10
     with RunVideo(path, fps=fps) as video:
         for i in range(n):
-            onboard = np.zeros((60, 80, 3), np.uint8)
-            onboard[20:30, 2 * i:2 * i + 10] = (255, 255, 0)     # a ball moving right
-            mask = np.zeros((60, 80), bool)
-            mask[20:30, 2 * i:2 * i + 10] = True
-            video.add(np.full((240, 320, 3), 90, np.uint8), onboard, mask, text_lines(dict(ROW, frame=i), fps))
+            frame = compose(*_panels(values=(40, 20 * i, 120, 160)))
+            video.add(frame)
     frames, got_fps = read_video(path)
-    assert len(frames) == n == video.frames
-    assert got_fps == pytest.approx(fps)
-    expected = compose(np.zeros((240, 320, 3), np.uint8), np.zeros((60, 80, 3), np.uint8), None, [""])
-    assert frames[0].shape == expected.shape
-    onboard_panels = [f[:, 320:640].astype(int) for f in frames]
-    assert np.abs(onboard_panels[0] - onboard_panels[10]).mean() > 5   # the onboard view changes
-    assert np.abs(frames[0][:, :320].astype(int) - frames[10][:, :320]).mean() < 3  # the overhead does not
+    assert len(frames) == n == video.frames and got_fps == pytest.approx(fps)
+    assert frames[0].shape == VIDEO_SIZE_PX + (3,)
+    (top, left), (height, width) = SLOTS["left frame"]
+    changing = [f[top + TITLE_HEIGHT_PX + 20:top + height, left + 20:left + width - 20].astype(int) for f in frames]
+    assert abs(changing[-1].mean() - changing[0].mean()) > 150  # the panel that changes, changes
+    still = [f[60:OVERHEAD_SIZE_PX[0], 20:HALF_WIDTH_PX - 20].astype(int) for f in frames]
+    assert abs(still[-1].mean() - still[0].mean()) < 3  # the one that holds, holds

@@ -17,11 +17,14 @@ import tempfile
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import IO, Any, Callable, Mapping, Optional
+from typing import IO, Any, Callable, Mapping, Optional, Protocol
 
 import numpy as np
 
-from controller.follower import Command, Follower
+from controller.follower import Follower
+from controller.interface import Command, Controller
+from controller.loader import BUILT_IN, ControllerSpec, build, resolve
+from controller.safety_layer import SafeController
 from controller.params import Params, preset
 from controller.runfolder import RunFolder
 from controller.runlog import NPZ_NAME, write_frames
@@ -32,6 +35,7 @@ from twin.scenario.room_look import LookConfig, apply_look
 from twin.sim.chassis_params import ChassisParams, params_text
 from twin.scenario.scenario_types import Scenario
 from twin.sim.leader import LeaderDriver, PathDriver, TruckSpec
+from twin.sim.limits import check_duration_s
 from twin.sim.physics import TwinPhysics
 from twin.run_summary import summarize
 from twin.sim.world import WorldOptions
@@ -39,18 +43,19 @@ from twin.sim.world import WorldOptions
 TRUTH_COLUMNS = ("true_range_m", "true_angle_deg", "follower_x_m", "follower_y_m", "follower_yaw_deg",
                  "leader_x_m", "leader_y_m", "leader_yaw_deg", "sheet_raised")
 """Ground truth written after the controller's columns, at each frame's capture time."""
-RUN_OUTPUTS = ("telemetry.csv", "summary.json", "params.toml", "frames.npz", "range_angle.png", "run.mp4")
+RUN_OUTPUTS = ("telemetry.csv", "summary.json", "params.toml", "frames.npz", "range_angle.png", "run.mp4",
+               "index.html")
 """Every file a run writes into its folder: a rerun clears them all first, and no other file."""
-MAX_DURATION_S = 3600.0
-"""Longest run: an hour of simulated time (about 54,000 frames at 15 Hz)."""
 
 
-def check_duration_s(duration_s: Any, name: str = "duration_s") -> float:
-    """``duration_s`` if it is a finite time in (0, ``MAX_DURATION_S``], else ``ValueError`` naming ``name``."""
-    if isinstance(duration_s, bool) or not isinstance(duration_s, (int, float)) \
-            or not 0 < duration_s <= MAX_DURATION_S:
-        raise ValueError(f"{name}: must be in (0, {MAX_DURATION_S:g}] s, got {duration_s!r}")
-    return float(duration_s)
+class FrameObserver(Protocol):
+    """What watches a run (``twin.viz.live_view``: the web viewer); it may only read what it is given."""
+
+    def start(self, physics: TwinPhysics) -> None:
+        """Once, before the first frame and outside the loop's timing (the world is built and placed)."""
+
+    def __call__(self, physics: TwinPhysics, command: Command, truth: dict, image: np.ndarray) -> None:
+        """Once per frame, after the controller's step: the physics, the command, the truth and the frame."""
 
 
 @dataclass(frozen=True)
@@ -76,6 +81,8 @@ class RunConfig:
     """What goes wrong (``twin.scenario.faults``); a run with faults has the ``FAULT_COLUMNS`` too."""
     frame_times_s: Optional[tuple[float, ...]] = None
     """Capture at these times (a re-enacted run's logged ones) instead of the camera's clock."""
+    controller: Optional[str] = None
+    """``module:factory`` or ``path/to/file.py:factory`` (``controller.loader``); the built-in ``Follower`` when None."""
 
     @property
     def run_duration_s(self) -> float:
@@ -131,7 +138,6 @@ class ClosedLoop:
         self.clock = (LoggedClock(config.frame_times_s) if config.frame_times_s is not None
                       else FrameClock(config.camera.rate_hz, config.camera.jitter_s, np.random.default_rng(clock_seed)))
         self.camera = OnboardCamera(self.physics.model.ptr, config.camera, np.random.default_rng(noise_seed))
-        self.follower = Follower(config.params, keep_mask=config.save_frames)
         self.timestep_s = float(self.physics.model.opt.timestep)
         self.duration_s = config.run_duration_s
         self.step_index = 0
@@ -160,18 +166,21 @@ class ClosedLoop:
             return self.clock.next_s()
         return self.faults.next_capture_s(self.clock.next_s, self.duration_s)
 
-    def frame(self, t_capture_s: float) -> tuple[Command, dict, np.ndarray]:
-        """Run to ``t_capture_s`` and close the loop once: (command, truth, frame)."""
+    def capture(self, t_capture_s: float) -> tuple[float, np.ndarray]:
+        """Run to ``t_capture_s`` and render the frame: (its time on the physics' clock, the frame)."""
         self._advance_to(round(t_capture_s / self.timestep_s))
         t_s = self.t_s
         image = self.camera.capture(self.physics.data.ptr, t_s - self.t_prev_s)
-        command = self.follower.step(image, t_s)
-        duties = (command.duty_left, command.duty_right)
+        self.t_prev_s = t_s
+        return t_s, image
+
+    def act(self, t_s: float, duty_left: float, duty_right: float) -> dict:
+        """The frame's duties to the motors (through the faults, ``CameraConfig.latency_s`` later); the truth."""
+        duties = (duty_left, duty_right)
         if self.faults is not None:
             duties = self.faults.command(self.physics, t_s, *duties)
         self.physics.set_duties(*duties)
-        self.t_prev_s = t_s
-        return command, self._truth(t_s), image
+        return self._truth(t_s)
 
     def _truth(self, t_s: float) -> dict:
         range_m, angle_deg = self.physics.true_range_angle()
@@ -251,32 +260,97 @@ class _Frames:
             file.close()
 
 
-def _loop(config: RunConfig, loop: ClosedLoop, writer: Optional[TelemetryWriter], frames: Optional[_Frames],
-          progress: bool) -> _Columns:
-    duration_s = config.run_duration_s
-    columns = _Columns()
-    bar = None
+def make_controller(config: RunConfig) -> tuple[Controller, ControllerSpec]:
+    """The run's controller (``config.controller``, else the built-in ``Follower``) and where it came from."""
+    if config.controller is None:
+        return Follower(config.params, keep_mask=config.save_frames), resolve(BUILT_IN)
+    spec = resolve(config.controller)
+    return build(spec, config.params), spec
+
+
+class Episode:
+    """One run of the closed loop, a frame at a time: what ``twin run`` and ``twin.env`` both step.
+
+    ``next_frame()`` runs the twin to the next capture and renders it (None once the run is over: its
+    time is up, or the safety layer stopped the controller); ``respond(t_s, image)`` steps the controller
+    behind the safety layer (``controller.safety_layer``), sends its duties and records the row.
+
+    Args:
+        config: the run.
+        controller: the controller and its source; ``make_controller(config)`` when None.
+        telemetry_path: write the telemetry CSV there (the controller's columns, its extra ones, the truth).
+        frames_dir: where the frames' temporary files go when ``config.save_frames``.
+    """
+
+    def __init__(self, config: RunConfig, controller: Optional[tuple[Controller, ControllerSpec]] = None, *,
+                 telemetry_path: Optional[Path] = None, frames_dir: Optional[Path] = None) -> None:
+        self.config = config
+        self.duration_s = config.run_duration_s
+        controller, self.source = controller or make_controller(config)
+        self.loop = ClosedLoop(config)
+        self.safe = SafeController(controller, config.params, name=self.source.spec,
+                                   reserved=config.telemetry_extra_columns, keep_mask=config.save_frames)
+        self.columns = _Columns()
+        self.frames = _Frames(frames_dir) if config.save_frames else None
+        self._telemetry_path = telemetry_path
+        self.writer: Optional[TelemetryWriter] = None
+        self._t_seen_s: Optional[float] = None
+        self.blind_s = 0.0
+        """Time since the last frame that showed the ball (since the first frame, before any)."""
+
+    def next_frame(self) -> Optional[tuple[float, np.ndarray]]:
+        """The next frame's (capture time, image), or None when the run is over."""
+        if self.safe.fault is not None:
+            return None
+        t_capture_s = self.loop.next_capture_s()
+        return None if t_capture_s > self.duration_s else self.loop.capture(t_capture_s)
+
+    def respond(self, t_s: float, image: np.ndarray) -> tuple[Command, dict]:
+        """The controller's step on the frame, its duties sent, the row recorded: (command, truth)."""
+        command = self.safe.step(image, t_s)
+        truth = self.loop.act(t_s, command.duty_left, command.duty_right)
+        row = {**command.columns, **truth}
+        if self.writer is None and self._telemetry_path is not None:
+            extra = tuple(command.columns) + self.config.telemetry_extra_columns
+            self.writer = TelemetryWriter(self._telemetry_path, extra, flush_every_row=False)
+        self.columns.add(command.record, row)
+        if self.frames is not None:
+            self.frames.add(image, command.detection.mask)
+        if self.writer is not None:
+            self.writer.write(command.record, row)
+        if self._t_seen_s is None or command.record.visible:
+            self._t_seen_s = t_s
+        self.blind_s = t_s - self._t_seen_s
+        return command, truth
+
+    def close(self) -> None:
+        """The camera's context and the telemetry file closed (the frames stay for ``_Frames.arrays``)."""
+        self.loop.close()
+        if self.writer is not None:
+            self.writer.close()
+
+
+def _loop(episode: Episode, progress: bool, observer: Optional[FrameObserver] = None) -> _Columns:
+    duration_s, bar = episode.duration_s, None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=round(duration_s, 2), unit="sim s", desc=config.scenario.name, leave=False)
+        bar = tqdm(total=round(duration_s, 2), desc=episode.config.scenario.name, leave=False,
+                   bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} sim s [{elapsed}<{remaining}]")
     try:
-        t_capture_s = loop.next_capture_s()
-        while t_capture_s <= duration_s:
-            command, truth, image = loop.frame(t_capture_s)
-            t_capture_s = loop.next_capture_s()
-            columns.add(command.record, truth)
-            if frames is not None:
-                frames.add(image, command.detection.mask)
-            if writer is not None:
-                writer.write(command.record, truth)
+        frame = episode.next_frame()
+        while frame is not None:
+            command, truth = episode.respond(*frame)
+            if observer is not None:
+                observer(episode.loop.physics, command, truth, frame[1])
             if bar is not None:
-                bar.update(round(loop.t_s - bar.n, 2))
+                bar.update(round(episode.loop.t_s - bar.n, 2))
+            frame = episode.next_frame()
     finally:
         if bar is not None:
             bar.close()
-    if not columns.n:
+    if not episode.columns.n:
         raise ValueError(f"duration_s: {duration_s!r} s is shorter than the first frame interval")
-    return columns
+    return episode.columns
 
 
 def _summary(config: RunConfig, columns: dict[str, np.ndarray], wall_s: float) -> dict:
@@ -309,28 +383,26 @@ def run_params_text(config: RunConfig) -> str:
     return params_text(config.params, config.chassis, header)
 
 
-def _simulate(config: RunConfig, folder: Optional[RunFolder], progress: bool) -> RunResult:
+def _simulate(config: RunConfig, folder: Optional[RunFolder], progress: bool,
+              observer: Optional[FrameObserver] = None) -> RunResult:
     """The closed loop; with ``folder``, telemetry, summary, params and frames under their temporary names."""
     config.run_duration_s  # noqa: B018  (refuses a bad duration before the world is built)
-    loop = ClosedLoop(config)
-    writer = frames = None
     out_dir = None if folder is None else folder.path
+    episode = Episode(config, telemetry_path=None if out_dir is None else folder.part(out_dir / "telemetry.csv"),
+                      frames_dir=out_dir)
+    frames = episode.frames
     try:
-        if out_dir is not None:
-            writer = TelemetryWriter(folder.part(out_dir / "telemetry.csv"), config.telemetry_extra_columns,
-                                     flush_every_row=False)
-        if config.save_frames:
-            frames = _Frames(out_dir)
         start = time.perf_counter()
         try:
-            recorded = _loop(config, loop, writer, frames, progress)
+            if observer is not None:
+                observer.start(episode.loop.physics)
+                start = time.perf_counter()  # the loop's time starts after the observer's start
+            recorded = _loop(episode, progress, observer)
         finally:
             wall_s = time.perf_counter() - start
-            loop.close()
-            if writer is not None:
-                writer.close()
+            episode.close()
         columns = recorded.columns()
-        summary = _summary(config, columns, wall_s)
+        summary = {**_summary(config, columns, wall_s), **episode.source.summary(), "safe_stop": episode.safe.fault}
         camera, masks = frames.arrays() if frames is not None else (None, None)
         if out_dir is not None:
             folder.part(out_dir / "summary.json").write_text(json.dumps(json_ready(summary), indent=2) + "\n")
@@ -344,18 +416,20 @@ def _simulate(config: RunConfig, folder: Optional[RunFolder], progress: bool) ->
 
 
 def run(config: RunConfig, out_dir: Optional[Path] = None, *, progress: bool = False,
-        extras: Optional[Callable[[RunResult, RunFolder], None]] = None) -> RunResult:
+        extras: Optional[Callable[[RunResult, RunFolder], None]] = None,
+        observer: Optional[FrameObserver] = None) -> RunResult:
     """Run the closed loop; with ``out_dir`` write telemetry.csv, summary.json, params.toml (and frames.npz).
 
     The folder is locked for the whole run (a second writer gets ``ValueError``), the previous
     run's outputs (``RUN_OUTPUTS``) are cleared, and every file appears at the end, together;
     ``extras(result, folder)`` adds its own files (``twin.viz.run_outputs``: the figure, the video) before.
-    ``wall_s`` and ``realtime_factor`` time the loop itself, after the world is built.
+    ``wall_s`` and ``realtime_factor`` time the loop itself, after the world is built (with ``observer``'s
+    calls once per frame, not its ``start``: see ``FrameObserver``).
     """
     if out_dir is None:
-        return _simulate(config, None, progress)
+        return _simulate(config, None, progress, observer)
     with RunFolder(out_dir, clears=RUN_OUTPUTS) as folder:
-        result = _simulate(config, folder, progress)
+        result = _simulate(config, folder, progress, observer)
         if extras is not None:
             extras(result, folder)
         folder.commit()

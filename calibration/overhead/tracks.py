@@ -16,6 +16,7 @@ from scipy.optimize import least_squares
 from calibration.overhead import detection as detect
 from calibration.runs import ball_disc
 from calibration.runs.ball_disc import sphere_range_m
+from controller.tomlfile import brief
 
 BALL_DIAMETER_M = ball_disc.BALL_DIAMETER_M["yellow"]
 """The 2019 runs' yellow ball."""
@@ -26,6 +27,8 @@ HUB_HEIGHT_M = 0.032
 FOLLOWER_POINT_HEIGHT_M = 0.04
 """The follower's blob centre: about the chassis plate (65 mm wheels, axle at 32.5 mm)."""
 IMAGE_SIZE_PX = (1280, 720)
+MAX_VIDEO_S = 3600.0
+"""The longest overhead clip a calibration file's times may point into (the 2019 clips last 10-40 s)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,30 +97,74 @@ class RunCalibration:
     ``[labels]`` has ``truck_hubs_px`` and ``ball_over_hubs_px``."""
 
 
-def _pairs(value: Any, what: str) -> np.ndarray:
-    array = np.asarray(value, float)
+_KEYS = {"": {"name", "camera", "labels", "alignment", "length", "circle"},
+         "camera": {"focal_px", "height_m", "pitch_deg"},
+         "labels": {"floor_polygon_px", "ball_start_px", "ball_start_diameter_px", "follower_start_px",
+                    "truck_hubs_px", "ball_over_hubs_px"},
+         "alignment": {"still_until_s", "log_offset_s", "log_offset_sigma_s"},
+         "length": {"what", "video_t_s", "a_px", "b_px", "z_m", "length_m"}}
+"""The keys of each table of a calibration file (``[circle.*]``, the fitted circles, are free-form)."""
+
+
+def _check_keys(table: Any, name: str) -> None:
+    """``ValueError`` naming the table's first key that is none of ``_KEYS[name]``: a typo is not ignored."""
+    if not isinstance(table, dict):
+        raise ValueError(f"{name or 'the file'}: expected a table, got {brief(table)}")
+    unknown = sorted(set(table) - _KEYS[name])
+    if unknown:
+        raise ValueError(f"unknown key {name + '.' if name else ''}{unknown[0]}; expected some of "
+                         f"{', '.join(sorted(_KEYS[name]))}")
+
+
+def _pairs(value: Any, what: str, at_least: int = 1) -> np.ndarray:
+    """``value`` as (N, 2) pixels of the overhead frame (``IMAGE_SIZE_PX``), N >= ``at_least``."""
+    try:
+        array = np.asarray(value, float)
+    except (TypeError, ValueError, OverflowError):
+        array = np.zeros((0, 0))
     if array.ndim != 2 or array.shape[1] != 2 or not np.all(np.isfinite(array)):
         raise ValueError(f"{what}: expected a list of [u, v] pixel pairs")
+    if len(array) < at_least:
+        raise ValueError(f"{what}: {len(array)} point(s), expected at least {at_least}")
+    inside = (array >= 0).all(axis=1) & (array <= IMAGE_SIZE_PX).all(axis=1)
+    if not inside.all():
+        u, v = array[int(np.argmin(inside))]
+        raise ValueError(f"{what}: [{u:g}, {v:g}] is outside the {IMAGE_SIZE_PX[0]} x {IMAGE_SIZE_PX[1]} frame")
     return array
 
 
+def _positive(value: Any, what: str, high: float) -> float:
+    """``value`` as a number in (0, ``high``]."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= high:
+        raise ValueError(f"{what}: expected a number in (0, {high:g}], got {brief(value)}")
+    return float(value)
+
+
 def calibration_from_dict(data: dict[str, Any]) -> RunCalibration:
-    """Validate and build a :class:`RunCalibration` from the TOML tables."""
+    """Validate and build a :class:`RunCalibration` from the TOML tables: every key known, every pixel in the
+    frame, the floor polygon of 3 points or more, the ball's diameter in (0, the frame's height]."""
+    _check_keys(data, "")
+    for name in ("camera", "labels", "alignment"):
+        if name in data:
+            _check_keys(data[name], name)
     try:
         cam, labels = data["camera"], data["labels"]
         camera = FloorCamera(focal_px=float(cam["focal_px"]), height_m=float(cam["height_m"]),
                              pitch_deg=float(cam["pitch_deg"]))
-        ball, follower = labels["ball_start_px"], labels["follower_start_px"]
-        float(labels["ball_start_diameter_px"])
-        polygon = _pairs(labels["floor_polygon_px"], "labels.floor_polygon_px")
+        ball = _pairs([labels["ball_start_px"]], "labels.ball_start_px")[0]
+        follower = _pairs([labels["follower_start_px"]], "labels.follower_start_px")[0]
+        diameter_px = _positive(labels["ball_start_diameter_px"], "labels.ball_start_diameter_px", IMAGE_SIZE_PX[1])
+        polygon = _pairs(labels["floor_polygon_px"], "labels.floor_polygon_px", at_least=3)
     except KeyError as err:
         raise ValueError(f"missing key {err}") from None
     if not (100 < camera.focal_px < 10000 and 0.02 < camera.height_m < 3 and -60 < camera.pitch_deg < 60):
         raise ValueError(f"camera out of range: {camera}")
     alignment = data.get("alignment", {})
-    if not isinstance(alignment, dict):
-        raise ValueError(f"alignment: expected a table, got {alignment!r}"[:120])
-    still_until_s = float(alignment.get("still_until_s", 1.0))
+    still_until_s = alignment.get("still_until_s", 1.0)
+    if isinstance(still_until_s, bool) or not isinstance(still_until_s, (int, float)) \
+            or not 0 <= still_until_s < MAX_VIDEO_S:
+        raise ValueError(f"alignment.still_until_s: expected a video time in [0, {MAX_VIDEO_S:g}) s, "
+                         f"got {brief(still_until_s)}")
     lengths = data.get("length", [])
     if not isinstance(lengths, list):
         raise ValueError("length: expected an array of tables [[length]]")
@@ -130,10 +177,9 @@ def calibration_from_dict(data: dict[str, Any]) -> RunCalibration:
         ball_height = ball_height_over_hubs_m(camera, ball_over, hubs)
     return RunCalibration(lengths=tuple(known_length_from_dict(entry) for entry in lengths), ball_height_m=ball_height,
                           name=str(data.get("name", "")), camera=camera, floor_polygon_px=polygon,
-                          ball_start_px=(float(ball[0]), float(ball[1])),
-                          ball_start_diameter_px=float(labels["ball_start_diameter_px"]),
+                          ball_start_px=(float(ball[0]), float(ball[1])), ball_start_diameter_px=diameter_px,
                           follower_start_px=(float(follower[0]), float(follower[1])),
-                          still_until_s=still_until_s)
+                          still_until_s=float(still_until_s))
 
 
 def load_calibration(path: str | Path) -> RunCalibration:
@@ -185,8 +231,7 @@ class KnownLength:
 
 def known_length_from_dict(entry: Any) -> KnownLength:
     """One ``[[length]]`` table of a run's calibration file."""
-    if not isinstance(entry, dict):
-        raise ValueError(f"length: expected a table, got {entry!r}"[:120])
+    _check_keys(entry, "length")
     try:
         ends = _pairs([entry["a_px"], entry["b_px"]], "length.a_px/b_px")
         label = KnownLength(what=str(entry["what"]), video_t_s=float(entry["video_t_s"]),
@@ -194,8 +239,8 @@ def known_length_from_dict(entry: Any) -> KnownLength:
                             z_m=float(entry["z_m"]), length_m=float(entry["length_m"]))
     except KeyError as err:
         raise ValueError(f"length: missing key {err}") from None
-    if not (0 <= label.z_m < 1 and 0 < label.length_m < 2):
-        raise ValueError(f"length {label.what!r}: z_m or length_m out of range")
+    if not (0 <= label.z_m < 1 and 0 < label.length_m < 2 and 0 <= label.video_t_s < MAX_VIDEO_S):
+        raise ValueError(f"length {label.what!r}: z_m, length_m or video_t_s out of range")
     return label
 
 
@@ -519,25 +564,97 @@ def _at_video_times(t_s: np.ndarray, xy: np.ndarray, video_t_s: np.ndarray) -> n
     return np.column_stack([np.interp(video_t_s, t_s, xy[:, k], left=np.nan, right=np.nan) for k in (0, 1)])
 
 
+@dataclasses.dataclass(frozen=True)
+class FollowerFit:
+    """A follower's log-frame path moved rigidly onto the video's follower track (Kabsch)."""
+
+    rotation: np.ndarray
+    shift: np.ndarray
+    rms_m: float
+    """RMS distance to the video's follower after the move, over ``frames`` video frames."""
+    frames: int
+    moved_xy: np.ndarray
+    """(video frames, 2): the moved path at the video's times (NaN outside the log)."""
+
+
+def follower_fit(tracks: np.ndarray, offset_s: float, anchor_t_s: np.ndarray, anchor_xy: np.ndarray) -> FollowerFit:
+    """Move ``anchor_xy`` (the follower at log times ``anchor_t_s``) rigidly onto the video's follower track;
+    log time plus ``offset_s`` is video time."""
+    anchors = _at_video_times(anchor_t_s + offset_s, anchor_xy, tracks[:, 0])
+    use = np.all(np.isfinite(anchors), axis=1) & np.isfinite(tracks[:, 4]) & np.isfinite(tracks[:, 5])
+    if use.sum() < 3:
+        raise ValueError("fewer than 3 frames where both the video and the log place the follower")
+    rotation, shift = rigid_fit(anchors[use], tracks[use, 4:6])
+    moved = anchors @ rotation.T + shift
+    rms = float(np.sqrt(np.mean(np.sum((moved[use] - tracks[use, 4:6]) ** 2, axis=1))))
+    return FollowerFit(rotation, shift, rms, int(use.sum()), moved)
+
+
+def travel_direction_deg(t_s: np.ndarray, xy: np.ndarray, start_s: float, stop_s: float) -> float:
+    """Direction of travel (deg, counter-clockwise from +x) of a path over ``[start_s, stop_s]``: the principal
+    axis of its points, pointed from the first to the last; NaN with fewer than 3 points or no motion."""
+    inside = (t_s >= start_s - 1e-9) & (t_s <= stop_s + 1e-9) & np.all(np.isfinite(xy), axis=1)  # clock rounding
+    points = xy[inside]
+    if len(points) < 3 or np.allclose(points, points[0]):
+        return math.nan
+    axis = np.linalg.svd(points - points.mean(axis=0), full_matrices=False)[2][0]
+    if axis @ (points[-1] - points[0]) < 0:
+        axis = -axis
+    return math.degrees(math.atan2(axis[1], axis[0]))
+
+
+@dataclasses.dataclass(frozen=True)
+class TurnCheck:
+    """A follower's log-frame path against the video's: its fit and its turn over the run."""
+
+    fit: FollowerFit
+    windows_s: tuple[tuple[float, float], tuple[float, float]]
+    """The first and the last stretch (log time) whose directions of travel give the turn."""
+    path_turn_deg: float
+    video_turn_deg: float
+    """Taken within 180 deg of the path's (two directions of travel do not count whole revolutions)."""
+
+
+def _nearest_turn_deg(change_deg: float, near_deg: float) -> float:
+    """``change_deg`` plus the whole revolutions that bring it nearest ``near_deg``."""
+    return change_deg + 360.0 * round((near_deg - change_deg) / 360.0)
+
+
+def turn_against_video(tracks: np.ndarray, offset_s: float, t_s: np.ndarray, xy: np.ndarray, heading_deg: np.ndarray,
+                       window_s: float = 0.8, skip_s: float = 0.4) -> TurnCheck:
+    """How far a follower's path (``xy`` and unwrapped ``heading_deg`` at log times ``t_s``) turns from its first
+    stretch to its last, and how far the video's follower turns between the same times: the change of the
+    direction of travel over ``window_s`` from ``skip_s`` after the log's start (the follower gets going) to
+    ``window_s`` ending ``skip_s / 2`` before its end, the revolutions counted by ``heading_deg``."""
+    t_s = np.asarray(t_s, dtype=float)
+    windows = ((t_s[0] + skip_s, t_s[0] + skip_s + window_s), (t_s[-1] - skip_s / 2 - window_s, t_s[-1] - skip_s / 2))
+    inside = [(t_s >= w[0]) & (t_s <= w[1]) for w in windows]
+    if not all(i.any() for i in inside):
+        raise ValueError(f"the log is too short for two stretches of {window_s:g} s")
+    headings = [float(np.mean(heading_deg[i])) for i in inside]
+    path = [travel_direction_deg(t_s, xy, *w) for w in windows]
+    video_t = tracks[:, 0] - offset_s
+    video = [travel_direction_deg(video_t, tracks[:, 4:6], *w) for w in windows]
+    path_turn = _nearest_turn_deg(path[1] - path[0], headings[1] - headings[0])
+    video_turn = _nearest_turn_deg(video[1] - video[0], path_turn)
+    return TurnCheck(follower_fit(tracks, offset_s, t_s, xy), windows, path_turn, video_turn)
+
+
 def path_error(tracks: np.ndarray, offset_s: float, anchor_t_s: np.ndarray, anchor_xy: np.ndarray,
                path_t_s: np.ndarray, path_xy: np.ndarray) -> PathError:
     """The error of ``path_xy`` (log time ``path_t_s``, any floor frame) against the video's truck track.
 
     The frames are tied by the follower: ``anchor_xy`` (its log-frame positions at log times ``anchor_t_s``)
-    is moved rigidly onto the video's follower track, and the same move is applied to the path. Log time
-    plus ``offset_s`` is video time.
+    is moved rigidly onto the video's follower track (``follower_fit``), and the same move is applied to the
+    path. Log time plus ``offset_s`` is video time.
     """
     video_t = tracks[:, 0]
-    anchors = _at_video_times(anchor_t_s + offset_s, anchor_xy, video_t)
-    use = np.all(np.isfinite(anchors), axis=1) & np.isfinite(tracks[:, 4]) & np.isfinite(tracks[:, 5])
-    if use.sum() < 3:
-        raise ValueError("fewer than 3 frames where both the video and the log place the follower")
-    rotation, shift = rigid_fit(anchors[use], tracks[use, 4:6])
-    anchor_rms = float(np.sqrt(np.mean(np.sum((anchors[use] @ rotation.T + shift - tracks[use, 4:6]) ** 2, axis=1))))
+    fit = follower_fit(tracks, offset_s, anchor_t_s, anchor_xy)
+    rotation, shift = fit.rotation, fit.shift
     path = _at_video_times(path_t_s + offset_s, path_xy, video_t) @ rotation.T + shift
     both = np.all(np.isfinite(path), axis=1) & np.isfinite(tracks[:, 1]) & np.isfinite(tracks[:, 2])
     if both.sum() < 3:
         raise ValueError("fewer than 3 frames where both the video and the path place the truck")
     error = np.hypot(*(path[both] - tracks[both, 1:3]).T)
     return PathError(math.degrees(math.atan2(rotation[1, 0], rotation[0, 0])), (float(shift[0]), float(shift[1])),
-                     anchor_rms, float(np.sqrt(np.mean(error ** 2))), float(error.max()), int(both.sum()))
+                     fit.rms_m, float(np.sqrt(np.mean(error ** 2))), float(error.max()), int(both.sum()))

@@ -124,6 +124,10 @@ def _azimuth_deg(camera_x_m: np.ndarray, camera_y_m: np.ndarray, camera_yaw_deg:
     return wrap_deg(camera_yaw_deg - np.degrees(np.arctan2(y_m - camera_y_m, x_m - camera_x_m)))
 
 
+PATH_DECIMALS = 6
+"""The rebuilt path is rounded to a micrometre and a micro-degree, far above the last bits that differ from one
+machine to another (the smoother's 4x4 products run through OpenBLAS, whose kernels are chosen by CPU: 1e-12 deg of
+heading, the smoothed velocity's angle), so that ``make scenarios`` writes the same bytes on any machine."""
 STOP_STEPS = 21
 """Stop placements tried in a gap the camera did not see (the share of the arc driven before the stop)."""
 
@@ -216,4 +220,4 @@ def reconstruct(t_s: np.ndarray, camera_x_m: np.ndarray, camera_y_m: np.ndarray,
         x[first:after], y[first:after], heading[first:after] = gx, gy, gh
     x -= ball_ahead_m * np.cos(heading)
     y -= ball_ahead_m * np.sin(heading)
-    return LeaderPath(t_s, x, y, wrap_deg(np.degrees(heading)), seen)
+    return LeaderPath(t_s, *(np.round(a, PATH_DECIMALS) for a in (x, y, wrap_deg(np.degrees(heading)))), seen)

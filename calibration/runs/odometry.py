@@ -81,7 +81,14 @@ class OdometryConfig:
     max_pitch_px: int = 2
     """Rows of vertical shift searched (the car bobs)."""
     min_ncc: float = 0.7
-    """Pairs that match worse than this are left out."""
+    """Pairs that match worse than this are left out, unless a triangle vouches for them (``min_weak_ncc``)."""
+    min_weak_ncc: float = 0.45
+    """A pair matching at least this well (and below ``min_ncc``) is kept when it closes a triangle of frames
+    (each pair of the three at least this good) within ``outlier_deg``. In a pivot the 2019 frames' matches
+    across a pair of frames (shifts of 7-10 deg, the truck moving in front) score 0.45-0.7: left out, the
+    odometry broke into two-frame segments whose rate was a pair's small shift over a logged interval
+    (12-19 deg/s where the car turned at 45-60). A wrong match (a shift beyond the overlap, a bare wall)
+    rarely closes a triangle."""
     huber_deg: float = 0.6
     """Residual beyond which a pair's weight falls (about one column)."""
     outlier_deg: float = 2.0
@@ -99,6 +106,8 @@ class OdometryConfig:
             raise ValueError(f"baselines: must be >= 1, got {self.baselines!r}")
         if not 0.05 <= self.min_overlap_frac < 1.0:
             raise ValueError(f"min_overlap_frac: must be in [0.05, 1), got {self.min_overlap_frac!r}")
+        if not 0.0 <= self.min_weak_ncc <= self.min_ncc:
+            raise ValueError(f"min_weak_ncc: must be in [0, min_ncc], got {self.min_weak_ncc!r}")
         if self.window_frames < 2 or self.window_frames % 2:
             raise ValueError(f"window_frames: must be even and >= 2, got {self.window_frames!r}")
 
@@ -246,12 +255,30 @@ def _segments(n: int, edges: list[PairMatch]) -> np.ndarray:
     return segment
 
 
+def kept_matches(matches: list[PairMatch], config: OdometryConfig) -> list[PairMatch]:
+    """The confident pairs (``min_ncc``) and the weaker ones a triangle of frames vouches for (``min_weak_ncc``)."""
+    usable = {(m.first, m.second): m for m in matches if m.ncc >= config.min_weak_ncc}
+
+    def closes(a: int, b: int, c: int) -> bool:
+        ab, bc, ac = usable.get((a, b)), usable.get((b, c)), usable.get((a, c))
+        return (ab is not None and bc is not None and ac is not None
+                and abs(ab.yaw_deg + bc.yaw_deg - ac.yaw_deg) <= config.outlier_deg)
+
+    kept = []
+    for m in matches:
+        near = range(m.first - config.baselines, m.second + config.baselines + 1)  # the frames pairs reach
+        if m.ncc >= config.min_ncc or (m.ncc >= config.min_weak_ncc and any(
+                closes(*sorted((m.first, m.second, c))) for c in near if c not in (m.first, m.second))):
+            kept.append(m)
+    return kept
+
+
 def solve_yaw(n: int, matches: list[PairMatch], config: OdometryConfig) -> tuple[np.ndarray, np.ndarray]:
     """Yaw of every frame from the confident pairs (Huber-weighted least squares), and the segments.
 
     Each segment's first frame is its zero; frames no confident pair reaches are NaN.
     """
-    edges = [m for m in matches if m.ncc >= config.min_ncc]
+    edges = kept_matches(matches, config)
     segment = _segments(n, edges)
     yaw = np.full(n, np.nan)
     for s in range(segment.max() + 1):
@@ -329,9 +356,10 @@ def estimate_yaw(frames: Sequence[np.ndarray], t_s: Sequence[float], perception:
     pair_yaw[1:][joined] = np.diff(yaw)[joined]
     pair_ncc = np.full(n, np.nan)
     consistent = np.zeros(n, dtype=bool)
+    kept = {(m.first, m.second) for m in kept_matches(matches, config)}
     for m in matches:
         if m.second - m.first == 1:
             pair_ncc[m.second] = m.ncc
-            consistent[m.second] = (m.ncc >= config.min_ncc and joined[m.first]
+            consistent[m.second] = ((m.first, m.second) in kept and joined[m.first]
                                     and abs(pair_yaw[m.second] - m.yaw_deg) <= config.outlier_deg)
     return YawTrack(t_s, yaw, segment, rate, first, last, pair_yaw, pair_ncc, consistent, matches)

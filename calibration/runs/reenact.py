@@ -8,7 +8,7 @@ import json
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Optional
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -22,6 +22,7 @@ from controller.runlog import PARAMS_NAME, RecordedRun, load_run
 from twin.sim.camera_config import CameraConfig
 from twin.sim.command_params import command_params
 from twin.sim.leader_path_file import LeaderPath, read_leader_path
+from twin.sim.limits import MAX_SEED_RUNS
 from twin.sim.physics import Pose2D
 from twin.sim.chassis_params import ChassisParams
 from twin.run import RunConfig, RunResult, json_ready, run
@@ -153,6 +154,19 @@ def logged_range_scale(run: RecordedRun, range_m: np.ndarray, perception: Percep
     return range_scale(run.camera, range_m, perception)
 
 
+def _covering_path(leader_path_csv: str | Path, t_s: np.ndarray) -> LeaderPath:
+    """The leader path of ``--leader-path``, refused unless it spans the run's frames (to half a frame interval)."""
+    path = read_leader_path(leader_path_csv)
+    slack_s = float(np.median(np.diff(t_s))) / 2
+    if path.t_s[0] > t_s[0] + slack_s:
+        raise ValueError(f"{leader_path_csv}: the path starts at {path.t_s[0]:g} s, after the run's first frame at "
+                         f"{t_s[0]:g} s (the truck would stand still until then)")
+    if path.t_s[-1] < t_s[-1] - slack_s:
+        raise ValueError(f"{leader_path_csv}: the path ends at {path.t_s[-1]:g} s, before the run's last frame at "
+                         f"{t_s[-1]:g} s (the truck would stand still after it)")
+    return path
+
+
 def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_name: Optional[str] = None,
             leader_path_csv: Optional[str] = None, seed: Optional[int] = None, range_scale_given: Optional[float] = None
             ) -> tuple[Reenactment, Optional[TwinDrive]]:
@@ -191,7 +205,7 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
         angle_deg = np.asarray(run.log.get("angle_deg", np.full(run.n_frames, np.nan)), float)
         sheet = obscured_spans(t_s, visible, angle_deg, params.perception)
         if leader_path_csv is not None:
-            path, path_source = read_leader_path(leader_path_csv), "file"
+            path, path_source = _covering_path(leader_path_csv, t_s), "file"
         else:
             hidden = np.array([any(a <= t < b for a, b in sheet) for t in t_s], bool)
             scale = logged_range_scale(run, range_m, params.perception, range_scale_given)
@@ -216,16 +230,17 @@ def comparison(reenactment: Reenactment, twin_columns: dict[str, np.ndarray]) ->
 
 # ---------------------------------------------------------------- running it
 
-OUTPUTS = ("leader_path.csv", "compare.csv", "compare.png", "reenact.json", "reenact.mp4")
+OUTPUTS = ("leader_path.csv", "compare.csv", "compare.png", "reenact.json", "reenact.mp4", "index.html")
 """The files ``reenact`` writes beside the twin's run folder ``twin/``; a rerun clears them first."""
 TWIN_DIR = "twin"
 
 
-def run_config(reenactment: Reenactment, *, save_frames: bool) -> RunConfig:
-    """The closed-loop run of a re-enactment: its scenario, captured at the logged times."""
+def run_config(reenactment: Reenactment, *, save_frames: bool, controller: Optional[str] = None) -> RunConfig:
+    """The closed-loop run of a re-enactment: its scenario, captured at the logged times (``controller``:
+    a ``module:factory`` or ``file.py:factory`` instead of the built-in Follower)."""
     return RunConfig(reenactment.scenario, reenactment.params, reenactment.camera, reenactment.seed,
                      save_frames=save_frames, chassis=reenactment.physics,
-                     frame_times_s=reenactment.frame_times_s)
+                     frame_times_s=reenactment.frame_times_s, controller=controller)
 
 
 def summary(reenactment: Reenactment, compared: Comparison) -> dict:
@@ -252,78 +267,118 @@ def summary(reenactment: Reenactment, compared: Comparison) -> dict:
 
 def reenact(run_dir: str | Path, out_dir: str | Path, *, params_file: Optional[str] = None,
             preset_name: Optional[str] = None, leader_path_csv: Optional[str] = None, seed: Optional[int] = None,
-            range_scale_given: Optional[float] = None, video: bool = False, progress: bool = False
-            ) -> tuple[Reenactment, Comparison]:
+            range_scale_given: Optional[float] = None, video: bool = False, progress: bool = False,
+            controller: Optional[str] = None) -> tuple[Reenactment, Comparison]:
     """Re-enact ``run_dir`` into ``out_dir``: the twin's run in ``out_dir/twin``, the comparison beside it."""
     from controller.runfolder import RunFolder
+    from twin.viz.page import PAGE_NAME, write_page
     from twin.viz.plots import save_figure
 
-    reenactment, _ = prepare(run_dir, params_file=params_file, preset_name=preset_name,
-                             leader_path_csv=leader_path_csv, seed=seed, range_scale_given=range_scale_given)
+    reenactment, drive = prepare(run_dir, params_file=params_file, preset_name=preset_name,
+                                 leader_path_csv=leader_path_csv, seed=seed, range_scale_given=range_scale_given)
     out_dir = Path(out_dir)
     with RunFolder(out_dir, clears=OUTPUTS) as folder:
-        result = run_and_write(run_config(reenactment, save_frames=video), out_dir / TWIN_DIR, plot=True,
-                               progress=progress)
+        result = run_and_write(run_config(reenactment, save_frames=video, controller=controller),
+                               out_dir / TWIN_DIR, plot=True, progress=progress)
         compared = comparison(reenactment, result.columns)
         reenactment.scenario.leader_path.write_csv(folder.part(out_dir / "leader_path.csv"))
         compared.write_csv(folder.part(out_dir / "compare.csv"))
-        save_figure(compare_figure(compared, reenactment.run.path.name), folder.part(out_dir / "compare.png"))
-        (folder.part(out_dir / "reenact.json")).write_text(
-            json.dumps(json_ready(summary(reenactment, compared)), indent=2) + "\n", encoding="utf-8")
+        save_figure(compare_figure(compared, reenactment.run.path.name, result.columns,
+                                   reenactment.scenario.sheet_raised_s), folder.part(out_dir / "compare.png"))
+        numbers = json_ready(summary(reenactment, compared))
+        (folder.part(out_dir / "reenact.json")).write_text(json.dumps(numbers, indent=2) + "\n", encoding="utf-8")
         if video:
-            write_video(reenactment, result, compared, folder.part(out_dir / "reenact.mp4"))
+            write_video(reenactment, result, compared, folder.part(out_dir / "reenact.mp4"), drive)
+        write_page(reenact_page(reenactment.run.path.name, numbers, video=video), folder.part(out_dir / PAGE_NAME))
         folder.commit()
     return reenactment, compared
 
 
-def compare_figure(compared: Comparison, title: str):
-    """``compare.png``: the real log against the twin's, range, angle, duties and visibility against time."""
-    import matplotlib
-    matplotlib.use("Agg")
+def compare_figure(compared: Comparison, title: str, twin_columns: Optional[dict] = None,
+                   sheet_raised_s: Sequence[tuple[float, float]] = ()):
+    """``compare.png``: the recorded log against the twin's re-enactment, with ``twin.viz.plots``'s conventions:
+    range and angle (the recorded car's blind spans shaded, the sheet a strip on top, the twin's filter in
+    its 2-sigma band), the duties, and when each saw the ball (the video's timeline colours)."""
     from matplotlib.figure import Figure
 
+    from twin.viz.plots import LOST_COLOR, SEEN_COLOR, SHEET_COLOR, draw_estimate, legend_below, shade_spans
+
     table, t = compared.table, compared.table["t_s"]
-    fig = Figure(figsize=(9, 8.5))
-    axes = fig.subplots(4, 1, sharex=True)
-    for ax, column, unit in ((axes[0], "range_m", "raw range, m"), (axes[1], "angle_deg", "raw angle, deg")):
-        for which, style in (("real", "o"), ("twin", "x")):
+    fig = Figure(figsize=(9, 9), layout="constrained")
+    axes = fig.subplots(4, 1, sharex=True, gridspec_kw={"height_ratios": [3, 3, 2, 1]})
+    for ax, column, kf, unit in ((axes[0], "range_m", "range_m", "range (m)"),
+                                 (axes[1], "angle_deg", "angle_deg", "angle (deg)")):
+        shade_spans(ax, compared.real_blind, "recorded car: no ball")
+        shade_spans(ax, sheet_raised_s, "sheet raised (twin)", SHEET_COLOR, ymin=0.96)
+        if twin_columns is not None:
+            sigma = f"kf_sigma_{kf}"
+            draw_estimate(ax, twin_columns["t_s"], twin_columns[f"kf_{kf}"], twin_columns[sigma],
+                          steering=bool(np.asarray(twin_columns["kalman_on"], bool).any()), label="twin's filter")
+        for which, style, color, label in (("real", "o", "k", "recorded (measured)"),
+                                           ("twin", "x", "tab:orange", "twin (measured)")):
             seen = table[f"{which}_visible"]
-            ax.plot(t[seen], table[f"{which}_{column}"][seen], style, ms=3, label=f"{which} (2019 log)" if
-                    which == "real" else "twin")
+            ax.plot(t[seen], table[f"{which}_{column}"][seen], style, ms=3.5, color=color, label=label)
         ax.set_ylabel(unit)
-        ax.legend(loc="best", fontsize=8)
+        ax.grid(True, alpha=0.3)
     for column, color in (("duty_left", "tab:blue"), ("duty_right", "tab:red")):
-        axes[2].plot(t, table[f"real_{column}"], "-", color=color, label=f"real {column}")
+        axes[2].plot(t, table[f"real_{column}"], "-", color=color, label=f"recorded {column}")
         axes[2].plot(t, table[f"twin_{column}"], "--", color=color, label=f"twin {column}")
     axes[2].set_ylabel("duty")
-    axes[2].legend(loc="best", fontsize=7, ncol=2)
-    axes[3].step(t, table["real_visible"].astype(float) + 0.02, where="post", label="real")
-    axes[3].step(t, table["twin_visible"].astype(float) - 0.02, where="post", label="twin")
+    axes[2].grid(True, alpha=0.3)
+    for row, which in enumerate(("real", "twin")):
+        seen = np.asarray(table[f"{which}_visible"], bool)
+        edges = np.append(t, t[-1] + (t[-1] - t[-2] if len(t) > 1 else 0.1))
+        for flag, color in ((True, SEEN_COLOR), (False, LOST_COLOR)):
+            bars = [(edges[i], edges[i + 1] - edges[i]) for i in np.nonzero(seen == flag)[0]]
+            axes[3].broken_barh(bars, (1 - row - 0.35, 0.7), color=color, lw=0)
+    axes[3].set_yticks([1, 0], ["recorded", "twin"])
     axes[3].set_ylabel("ball seen")
-    axes[3].set_xlabel("t, s")
-    axes[3].legend(loc="best", fontsize=8)
+    axes[3].set_xlabel("time (s)")
+    axes[3].margins(x=0)
+    legend_below(fig, [axes[0], axes[2]], columns=4)
     fig.suptitle(f"{title}: visibility agrees on {100 * compared.visibility_agreement:.0f} % of frames")
     return fig
 
 
-def write_video(reenactment: Reenactment, result: RunResult, compared: Comparison, path: Path) -> None:
-    """``reenact.mp4``: the recorded onboard frame | the twin's | the twin's mask | both logs' lines."""
-    from twin.viz.video import RunVideo, upscale
+def recorded_track(reenactment: Reenactment, drive: Optional[TwinDrive]):
+    """The recorded follower on the twin's floor (a ``twin.viz.overhead.Track``): a twin-made run's own truth,
+    else its logged duties driven open loop from the twin's start (``prepare``'s drive); None without either."""
+    from twin.viz.compare_video import REAL_TRACK_COLOR
+    from twin.viz.overhead import Track
 
-    real_frames, table = reenactment.run.camera, compared.table
-    fps = 1.0 / max(float(np.median(np.diff(table["t_s"]))), 1e-3)
-    with RunVideo(path, fps) as video:
-        for i, t in enumerate(table["t_s"]):
-            twin_frame = np.asarray(result.frames[i])
-            real = np.asarray(real_frames[i]) if real_frames is not None else np.zeros_like(twin_frame)
-            lines = [f"t {t:.2f} s   left: the 2019 car, right: the twin"]
-            for which in ("real", "twin"):
-                seen = bool(table[f"{which}_visible"][i])
-                sight = (f"{table[f'{which}_range_m'][i]:.2f} m {table[f'{which}_angle_deg'][i]:+.1f} deg"
-                         if seen else "no ball")
-                lines += [f"{which}: {sight}",
-                          f"  duty L {table[f'{which}_duty_left'][i]:.2f}  R {table[f'{which}_duty_right'][i]:.2f}"]
-            video.add(upscale(real, 240), twin_frame, np.asarray(result.masks[i]), lines)
+    log, t = reenactment.run.log, np.asarray(reenactment.run.log["t_s"], float)
+    if "follower_x_m" in log:
+        return Track("recorded car (its truth)", t, log["follower_x_m"], log["follower_y_m"], REAL_TRACK_COLOR, 2,
+                     fades=False)
+    if drive is not None:
+        return Track("recorded car (its duties, open loop)", t, drive.x_m, drive.y_m, REAL_TRACK_COLOR, 2, fades=False)
+    return None
+
+
+def write_video(reenactment: Reenactment, result: RunResult, compared: Comparison, path: Path,
+                drive: Optional[TwinDrive] = None) -> None:
+    """``reenact.mp4`` (``twin.viz.compare_video``): both followers on the floor, the recorded onboard frame and
+    the twin's with their peaks and centroids, both logs."""
+    from twin.viz.compare_video import ComparedRun, render_compare_video
+
+    render_compare_video(ComparedRun(compared.table, result.columns, result.frames, result.masks,
+                                     reenactment.run.camera, reenactment.params.perception,
+                                     recorded_track(reenactment, drive), reenactment.params.perception.color), path)
+
+
+def reenact_page(name: str, numbers: dict, *, video: bool):
+    """``index.html`` of a re-enactment: its video, compare.png and the twin's range_angle.png, reenact.json's
+    numbers, links to its files and to the twin's run folder."""
+    from twin.viz.page import PAGE_NAME, folder_page
+
+    return folder_page(
+        f"re-enactment of {name}", f"the recorded run {numbers.get('run')} re-enacted in the twin, closed loop",
+        video=("reenact.mp4", "left: both followers on the floor; right: the recorded camera and the twin's, and "
+                              "both logs") if video else None,
+        figures=[("compare.png", "the recorded log against the twin's"),
+                 (f"{TWIN_DIR}/range_angle.png", "the twin's range and angle, with its truth")],
+        tables=[("Numbers (reenact.json)", list(numbers.items()))],
+        files=["compare.csv", "leader_path.csv", "reenact.json", f"{TWIN_DIR}/{PAGE_NAME}"])
 
 
 # ---------------------------------------------------------------- the report's claims over seeds
@@ -342,8 +397,8 @@ def seed_runs(reenactment: Reenactment, seeds: int) -> list[dict]:
     """
     from twin.run_outcomes import outcomes
 
-    if seeds < 1:
-        raise ValueError(f"--seeds: must be >= 1, got {seeds}")
+    if not 1 <= seeds <= MAX_SEED_RUNS:
+        raise ValueError(f"--seeds: must be in 1-{MAX_SEED_RUNS}, got {seeds}")
     t_s = np.asarray(reenactment.frame_times_s)
     camera = replace(reenactment.camera, rate_hz=float(1.0 / np.median(np.diff(t_s))))
     rows = []

@@ -25,7 +25,7 @@ from calibration.runs.odometry import OdometryConfig, YawTrack, estimate_yaw, wi
 from controller.params import PerceptionParams
 from controller.runlog import RecordedRun, load_run
 from controller.telemetry import format_value
-from twin.sim.onboard_camera import CameraConfig, OnboardCamera
+from twin.sim.onboard_camera import CameraConfig, OnboardCamera, paired_capture_times
 from twin.sim.chassis_params import ChassisParams, model_chassis
 from twin.sim.physics import Pose2D, TwinPhysics
 from twin.sim.world import WorldOptions
@@ -67,8 +67,10 @@ def drive_logged_duties(t_s: np.ndarray, duty_left: np.ndarray, duty_right: np.n
                         start: Pose2D = START, seed: int = 0, render: bool = True) -> TwinDrive:
     """Drive the twin from rest at t = 0 with each frame's duties from its time plus ``camera.latency_s``.
 
-    ``t_s`` must start at or after 0 and never go back. Without ``render`` the frames are left out
-    (an empty array): the poses alone are wanted.
+    Each frame is rendered, and its pose taken, at its capture time: its logged time, or earlier for the
+    second frame of a pair (``camera.pair_lag_s``, ``paired_capture_times``; never before the previous
+    frame's logged time). ``t_s`` must start at or after 0 and never go back. Without ``render`` the
+    frames are left out (an empty array): the poses alone are wanted.
     """
     t_s = np.asarray(t_s, dtype=float)
     if len(t_s) == 0:
@@ -89,26 +91,31 @@ def drive_logged_duties(t_s: np.ndarray, duty_left: np.ndarray, duty_right: np.n
     frames = np.empty((n if render else 0, camera.height_px, camera.width_px, 3), np.uint8)
     yaw, gyro, x, y, camera_x, camera_y = (np.empty(n) for _ in range(6))
     bumped = np.zeros(n, dtype=bool)
+    capture_s = np.maximum(paired_capture_times(t_s, camera.pair_lag_s), np.r_[0.0, t_s[:-1]])
     step, previous_s = 0, 0.0
     try:
-        for i, t in enumerate(t_s):
-            target = round(t / timestep_s)
-            twin.advance(target - step)
-            step = target
+        for i, (t, captured) in enumerate(zip(t_s, capture_s)):
+            step = _advance_to(twin, step, round(captured / timestep_s))
             twin.sync_kinematics()
             if onboard is not None:
-                frames[i] = onboard.capture(twin.data.ptr, t - previous_s)
+                frames[i] = onboard.capture(twin.data.ptr, captured - previous_s)
             pose = twin.follower_pose()
             yaw[i], x[i], y[i] = pose.yaw_deg, pose.x_m, pose.y_m
             camera_x[i], camera_y[i] = twin.camera_position()[:2]
             gyro[i] = twin.follower_yaw_rate_dps()
             bumped[i] = twin.follower_bumped()
+            step = _advance_to(twin, step, round(t / timestep_s))
             twin.set_duties(*duties[i])
-            previous_s = t
+            previous_s = captured
     finally:
         if onboard is not None:
             onboard.close()
     return TwinDrive(frames, np.rad2deg(np.unwrap(np.deg2rad(yaw))), gyro, x, y, camera_x, camera_y, bumped)
+
+
+def _advance_to(twin: TwinPhysics, step: int, target: int) -> int:
+    twin.advance(target - step)
+    return max(step, target)
 
 
 FRAME_COLUMNS = ("frame", "t_s", "duty_left", "duty_right",
@@ -289,6 +296,57 @@ def plot_replay(cols: dict[str, np.ndarray], title: str, path: Path) -> None:
     duties.set_ylabel("duty")
     duties.legend(loc="best", fontsize=8)
     figure.savefig(path, dpi=100)
+
+
+PIVOT_INNER_MAX, PIVOT_OUTER_MIN = 0.3, 0.95
+"""A pivot frame: one side's duty at most the first (far below Eq. 8's dead band), the other's at least the second."""
+
+
+@dataclass(frozen=True)
+class FrameFit:
+    """The twin's yaw rate against the run's, frame by frame: RMS of the difference (deg/s) over the frames
+    whose direct match with the frame before agrees with the run's solved yaw (``real_pair_consistent``)
+    and has a rate, and over those of them that are pivot frames."""
+
+    true_rms_dps: float
+    """The twin's true heading change over the rate's window (``twin_true_yaw_rate_dps``) minus the run's."""
+    frames_rms_dps: float
+    """The twin's odometry (``twin_yaw_rate_dps``) minus the run's: the same estimator on both cameras."""
+    true_pivot_rms_dps: float
+    frames_pivot_rms_dps: float
+    frames: int
+    """Consistent frames with a rate from both the run and the twin's truth."""
+    pivot_frames: int
+
+
+def frame_fit(columns: dict[str, np.ndarray]) -> FrameFit:
+    """Per-frame RMS of the twin's yaw rate against the run's, over all consistent frames and the pivot ones."""
+    real = columns["real_yaw_rate_dps"]
+    consistent = columns["real_pair_consistent"].astype(bool) & np.isfinite(real)
+    low = np.minimum(columns["duty_left"], columns["duty_right"])
+    high = np.maximum(columns["duty_left"], columns["duty_right"])
+    pivot = consistent & (low <= PIVOT_INNER_MAX) & (high >= PIVOT_OUTER_MIN)
+    true = columns["twin_true_yaw_rate_dps"] - real
+    frames = columns["twin_yaw_rate_dps"] - real
+    return FrameFit(_rms(true[consistent]), _rms(frames[consistent]), _rms(true[pivot]), _rms(frames[pivot]),
+                    int(np.isfinite(true[consistent]).sum()), int(np.isfinite(true[pivot]).sum()))
+
+
+def run_yaw_deg(replay: Replay) -> tuple[float, float, float]:
+    """Heading change over the run: the twin's true one, its frames' and the run's frames' (each frame pair's
+    solved yaw summed; pairs across a break of the odometry count 0, so the frames' sums are lower bounds)."""
+    true = replay.columns["twin_yaw_deg"]
+    return (float(true[-1] - true[0]), float(np.nansum(replay.twin.pair_yaw_deg)),
+            float(np.nansum(replay.real.pair_yaw_deg)))
+
+
+def format_frame_fit(fit: FrameFit, yaw_deg: tuple[float, float, float]) -> str:
+    """The per-frame RMS and the run's yaw as two lines of text."""
+    return (f"per frame, twin minus real over the run's {fit.frames} consistent frames ({fit.pivot_frames} pivot): "
+            f"true heading RMS {fit.true_rms_dps:.1f} deg/s (pivot {fit.true_pivot_rms_dps:.1f}), "
+            f"twin's frames {fit.frames_rms_dps:.1f} (pivot {fit.frames_pivot_rms_dps:.1f})\n"
+            f"yaw over the run: twin {yaw_deg[0]:+.1f} deg (true), {yaw_deg[1]:+.1f} (its frames); "
+            f"the run's frames {yaw_deg[2]:+.1f} (summed over matched pairs: a lower bound)")
 
 
 def format_bins(rows: list[dict]) -> str:

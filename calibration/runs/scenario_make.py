@@ -27,16 +27,15 @@ ROOM_CIRCLE = "circle"
 
 
 def from_run(run_dir: str | Path, name: str, description: str) -> Scenario:
-    """The scenario of a recorded run: its rebuilt truck path, its start, its sheet."""
+    """The scenario of a recorded run: its rebuilt truck path (a twin-made run's own), its start, its sheet."""
     from calibration.runs.reenact import prepare
 
     reenactment, _ = prepare(run_dir)
-    base = reenactment.scenario
+    base, scale = reenactment.scenario, reenactment.range_scale
+    how = "the twin's own truck path" if scale is None else f"the logged range x {scale.scale:.3f} ({scale.source})"
     return Scenario(name=name, description=description, duration_s=base.duration_s, leader_start=base.leader_start,
                     segments=(), sheet_raised_s=base.sheet_raised_s, leader_path=base.leader_path,
-                    start=base.follower_start,
-                    source=f"run {Path(run_dir).resolve().name}, the logged range x {reenactment.range_scale.scale:.3f} "
-                           f"({reenactment.range_scale.source})")
+                    start=base.follower_start, source=f"run {Path(run_dir).resolve().name}, {how}")
 
 
 def _circle_table(tables: dict[str, Any]) -> tuple[float, float, float]:

@@ -20,6 +20,8 @@ from controller.car.loop import Car
 from controller.car.panel import Panel
 from controller.car.safety import SafetyGuard
 from controller.follower import Follower
+from controller.interface import Controller
+from controller.loader import BUILT_IN, build, load
 from controller.params import Params
 
 log = logging.getLogger("controller.car")
@@ -45,10 +47,21 @@ def shutdown_action(command: Sequence[str], *, dry_run: bool, timeout_s: float) 
     return run_it
 
 
+def _controller_maker(text: Optional[str], params: Params) -> tuple[Callable[[], Controller], str]:
+    """A new controller for each drive and its name: ``text``'s (built once now, so a bad one stops the
+    start with one line), else the built-in ``Follower``."""
+    if text is None:
+        return (lambda: Follower(params)), BUILT_IN
+    first, spec = load(text, params)
+    made = [first]
+    return (lambda: made.pop() if made else build(spec, params)), spec.spec
+
+
 def run_car(params: Params, car_params: CarParams, *, source: str, pace: str = "fast", dry_run: bool = False,
             no_kalman: bool = False, log_dir: Optional[str] = None, save_frames: bool = False,
-            wait: bool = False) -> int:
-    """Drive the car with ``Follower(params)`` from ``source`` until stopped; returns the exit code.
+            wait: bool = False, controller: Optional[str] = None) -> int:
+    """Drive the car with ``Follower(params)`` (or ``controller``'s, ``controller.loader``) from ``source``
+    until stopped, behind ``controller.safety_layer``; returns the exit code.
 
     Args: ``source`` picamera2, usb[:N] or a recorded run folder (dry run only); ``pace`` of a recorded
     run; ``log_dir`` each drive's run folder (strftime fields allowed); ``wait`` for a press of start/stop.
@@ -57,6 +70,8 @@ def run_car(params: Params, car_params: CarParams, *, source: str, pace: str = "
         raise ValueError("--save-frames needs --log DIR")
     if is_recorded_run(source) and not dry_run:
         raise ValueError("a recorded run folder as --source is only played with --dry-run")
+    params = params.with_kalman(False) if no_kalman else params
+    make, name = _controller_maker(controller, params)
     with contextlib.ExitStack() as stack:
         pin_factory = dry_run_pin_factory() if dry_run else hardware_pin_factory()
         drive = L293DDrive.from_params(car_params, pin_factory=pin_factory)
@@ -65,11 +80,10 @@ def run_car(params: Params, car_params: CarParams, *, source: str, pace: str = "
         stack.callback(panel.close)
         source = open_source(source, car_params, pace=pace)
         stack.callback(source.close)
-        kalman = False if no_kalman else None
         log.info("source %s, filter %s, %s", source,
                  "on" if params.tracker.enabled and not no_kalman else "off",
                  "dry run (mock pins)" if dry_run else "driving the motors")
-        car = Car(source, SafetyGuard(drive, panel), lambda: Follower(params, kalman=kalman),
+        car = Car(source, SafetyGuard(drive, panel), make, params=params, controller_name=name,
                   watchdog_s=car_params.watchdog_s, log_dir=log_dir, save_frames=save_frames,
                   wait_for_start=wait,
                   shutdown=shutdown_action(car_params.shutdown_command, dry_run=dry_run,

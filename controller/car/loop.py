@@ -1,4 +1,4 @@
-"""The car's main loop: one ``Follower`` step per camera frame, the duties to the L293D, every safe stop.
+"""The car's main loop: one controller step per camera frame (``controller.safety_layer``), the duties to the L293D.
 
 A *drive* runs from a start of the controller to its stop. Each drive gets a fresh
 ``Follower`` and, with a log folder, its own run folder. A drive ends when the recorded
@@ -21,7 +21,9 @@ from controller.car.camera import FrameSource, SourceEnded
 from controller.car.drive import DutyOutOfRange
 from controller.car.recorder import RunRecorder, new_run_dir
 from controller.car.safety import SafeStopped, SafetyGuard, StopSignal, Watchdog, signals_raise_stop
-from controller.follower import Follower
+from controller.interface import Controller
+from controller.params import Params
+from controller.safety_layer import SafeController
 
 log = logging.getLogger("controller.car")
 
@@ -36,12 +38,16 @@ class Car:
     shutdown button), else 0. Call it from the main thread so that SIGINT and SIGTERM reach the loop.
     """
 
-    def __init__(self, source: FrameSource, guard: SafetyGuard, make_follower: Callable[[], Follower], *,
+    def __init__(self, source: FrameSource, guard: SafetyGuard, make_follower: Callable[[], Controller], *,
                  watchdog_s: float = 0.5, log_dir: Optional[str | Path] = None, save_frames: bool = False,
-                 wait_for_start: bool = False, shutdown: Optional[Callable[[], None]] = None) -> None:
+                 wait_for_start: bool = False, shutdown: Optional[Callable[[], None]] = None,
+                 params: Optional[Params] = None, controller_name: str = "") -> None:
         self.source = source
         self.guard = guard
         self.make_follower = make_follower
+        self.params = params
+        """The safety layer's and the run folder's params; the controller's own ``params`` when None."""
+        self.controller_name = controller_name
         self.log_dir = log_dir
         self.save_frames = save_frames
         self.wait_for_start = wait_for_start
@@ -90,26 +96,31 @@ class Car:
 
     def _drive(self) -> Optional[str]:
         """One drive; the reason of its safe stop, or None."""
-        follower = self.make_follower()
+        controller = self.make_follower()
+        params = self.params or controller.params
         recorder = None
         if self.log_dir is not None:
-            recorder = RunRecorder(new_run_dir(self.log_dir), save_frames=self.save_frames, params=follower.params)
+            recorder = RunRecorder(new_run_dir(self.log_dir), save_frames=self.save_frames, params=params)
             self.run_dirs.append(recorder.run_dir)
             log.info("logging to %s", recorder.run_dir)
         self._stop.clear()
         self._in_drive = True
         self.guard.arm()
+        safe = SafeController(controller, params, name=self.controller_name, on_fault=self.guard.trip)
         self._watchdog.arm()
         frames, t_start = 0, time.monotonic()
         try:
             while not self._stop.is_set() and self._quit is None:
                 frame = self.source.read()
                 self._watchdog.feed()
-                cmd = follower.step(frame.rgb, frame.t_s)
-                self.guard.command(cmd.duty_left, cmd.duty_right, cmd.record.stop_reason)
+                cmd = safe.step(frame.rgb, frame.t_s)  # a fault of the controller trips the guard in there
+                if safe.fault is None:
+                    self.guard.command(cmd.duty_left, cmd.duty_right, cmd.record.stop_reason)
                 if recorder is not None:
-                    recorder.write(frame.rgb, cmd.record)
+                    recorder.write(frame.rgb, cmd.record, cmd.columns)
                 frames += 1
+                if safe.fault is not None:
+                    break
         except SourceEnded as end:
             self._quit = "end of source"
             self.guard.halt(str(end))
@@ -117,8 +128,9 @@ class Car:
             pass  # the guard stopped the motors already (watchdog, button, bad duty) and said why
         except StopSignal as sig:
             self._on_signal(sig)
-        except Exception as err:
-            self.guard.trip(f"{type(err).__name__}: {err}", exc_info=err)
+        except Exception as err:  # a safe stop is an outcome: one ERROR line, the traceback at DEBUG level only
+            log.debug("the drive's loop raised", exc_info=err)
+            self.guard.trip(f"{type(err).__name__}: {err}")
         finally:
             self._watchdog.disarm()
             self._in_drive = False

@@ -23,7 +23,7 @@ import os
 import stat
 import time
 from pathlib import Path
-from typing import Optional
+from typing import Any, Mapping, Optional
 
 import numpy as np
 
@@ -63,9 +63,12 @@ class RunRecorder:
         self._telemetry = TelemetryWriter(self.run_dir / CSV_NAME)
         self._raw = open(self.run_dir / RAW_NAME, "wb") if save_frames else None
         self._shape: Optional[tuple[int, ...]] = None
+        self._rows = 0
 
-    def write(self, rgb: np.ndarray, record: TelemetryRecord) -> None:
-        """The frame (when saving frames), then its telemetry row; both flushed."""
+    def write(self, rgb: np.ndarray, record: TelemetryRecord, extra: Optional[Mapping[str, Any]] = None) -> None:
+        """The frame (when saving frames), then its telemetry row; both flushed. ``extra``: a controller's
+        own columns (``controller.interface.Command.columns``), the same names every row; the first row's
+        start the header anew."""
         if self._raw is not None:
             if self._shape is None:
                 self._shape = rgb.shape
@@ -74,7 +77,11 @@ class RunRecorder:
                 raise ValueError(f"frame shape changed from {self._shape} to {rgb.shape}")
             self._raw.write(np.ascontiguousarray(rgb, dtype=np.uint8).tobytes())
             self._raw.flush()
-        self._telemetry.write(record)
+        if extra and not self._rows:
+            self._telemetry.close()
+            self._telemetry = TelemetryWriter(self.run_dir / CSV_NAME, tuple(extra))
+        self._telemetry.write(record, extra)
+        self._rows += 1
 
     def close(self) -> None:
         """Close the CSV and assemble ``frames.npz`` (a drive without frames leaves no frame files)."""

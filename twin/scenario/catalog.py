@@ -1,12 +1,15 @@
 """The report's tests (Section VI, Fig. 5) and a baseline, as data, and every scenario by name.
 
-Two kinds: the invented ones below (``INVENTED``), and those rebuilt from the 2019 runs, read
-from ``twin/scenario/scenario_data/`` (``twin.scenario.scenario_files``; written by ``twin make-scenario``).
+The invented ones below (``INVENTED``), those rebuilt from the 2019 runs, read from
+``twin/scenario/scenario_data/``, and the user's, read from ``scenario_files.user_scenario_dir()``
+(``twin.scenario.scenario_files``; both written by ``twin make-scenario``).
 Leader speeds stay below the follower's top speed (Section III) so that it can keep up.
 """
 from __future__ import annotations
 
-from twin.scenario.scenario_files import SCENARIO_DIR, data_scenarios
+import sys
+
+from twin.scenario.scenario_files import SCENARIO_DIR, folder_scenarios, read_scenario, user_scenario_dir
 from twin.scenario.scenario_types import Scenario, Segment
 from twin.sim.pose import Pose2D
 
@@ -47,22 +50,33 @@ INVENTED: dict[str, Scenario] = {
 
 
 def _with_data_scenarios() -> dict[str, Scenario]:
-    """The invented scenarios, then the 2019 runs' from ``twin/scenario/scenario_data/`` (``twin.scenario.scenario_files``)."""
+    """The invented scenarios, the 2019 runs' from ``twin/scenario/scenario_data/``, then the user's
+    (``twin.scenario.scenario_files``); a file that cannot be read, or that reuses a name, is skipped with one
+    warning naming it."""
     scenarios = dict(INVENTED)
-    for scenario in data_scenarios():
-        if scenario.name in scenarios:
-            raise ValueError(f"{SCENARIO_DIR}: two scenarios are named {scenario.name!r}")
-        scenarios[scenario.name] = scenario
+    for folder in (SCENARIO_DIR, user_scenario_dir()):
+        found, problems = folder_scenarios(folder)
+        for scenario in found:
+            if scenario.name in scenarios:
+                problems.append(f"{folder / scenario.name}.toml: a scenario named {scenario.name!r} exists already; "
+                                "skipped")
+            else:
+                scenarios[scenario.name] = scenario
+        for problem in problems:  # once per process: the catalog is built once, when it is first imported
+            print(f"twin: warning: {problem}", file=sys.stderr)
     return scenarios
 
 
 SCENARIOS: dict[str, Scenario] = _with_data_scenarios()
-"""Every scenario by name: the invented ones above and the data files' (``left-turn-2019``, ...)."""
+"""Every scenario by name: the invented ones above, the data files' (``left-turn-2019``, ...) and the user's."""
 
 
 def get_scenario(name: str) -> Scenario:
-    """The named scenario; ``ValueError`` lists the known ones."""
+    """The named scenario, or the scenario file ``name`` (``PATH.toml``); ``ValueError`` lists the known ones."""
+    if isinstance(name, str) and name.endswith(".toml"):
+        return read_scenario(name)
     try:
         return SCENARIOS[name]
     except KeyError:
-        raise ValueError(f"unknown scenario {name!r}; choose one of {', '.join(SCENARIOS)}") from None
+        raise ValueError(f"unknown scenario {name!r}; choose one of {', '.join(SCENARIOS)}, "
+                         "or give a scenario file (PATH.toml)") from None

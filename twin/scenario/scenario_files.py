@@ -32,16 +32,19 @@ imports ``calibration``. They are read and their values written through ``contro
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import Any
 
-from controller.tomlfile import brief, load_toml, toml_value
-from twin.sim.leader_path_file import read_leader_path
+from controller.tomlfile import brief, load_toml, toml_comment, toml_value
 from twin.scenario.scenario_types import Scenario, Segment
+from twin.sim.leader_path_file import MAX_TRUCK_SPEED_MPS, read_leader_path
+from twin.sim.limits import check_duration_s
 from twin.sim.pose import Pose2D
+from twin.sim.room import check_on_floor
 
 SCENARIO_DIR = Path(__file__).with_name("scenario_data")
-"""The package's scenario files (package data)."""
+"""The package's scenario files (package data): the 2019 runs', rebuilt by ``make scenarios``."""
 PATH_SUFFIX = ".leader_path.csv"
 """A scenario's truck path: ``NAME.leader_path.csv`` beside ``NAME.toml``."""
 _KEYS = {"name", "description", "source", "duration_s", "sheet_raised_s", "leader_path", "follower_start",
@@ -68,7 +71,9 @@ def _text(tables: dict, key: str) -> str:
 def _pose(table: Any, where: str) -> Pose2D:
     if not isinstance(table, dict) or set(table) != set(_POSE_KEYS):
         raise ValueError(f"[{where}]: expected exactly the keys {', '.join(_POSE_KEYS)}")
-    return Pose2D(*(_number(table[k], f"{where}.{k}") for k in _POSE_KEYS))
+    pose = Pose2D(*(_number(table[k], f"{where}.{k}") for k in _POSE_KEYS))
+    check_on_floor(pose.x_m, pose.y_m, f"[{where}]")
+    return pose
 
 
 def _spans(value: Any, duration_s: float) -> tuple[tuple[float, float], ...]:
@@ -97,6 +102,10 @@ def _segments(value: Any) -> tuple:
         radius = _number(table.get("turn_radius_m", math.inf), f"segment {i + 1}.turn_radius_m", allow_inf=True)
         if duration <= 0 or radius == 0:
             raise ValueError(f"segment {i + 1}: duration_s must be > 0 and turn_radius_m non-zero")
+        check_duration_s(duration, f"segment {i + 1}.duration_s")
+        if not 0 <= speed <= MAX_TRUCK_SPEED_MPS:
+            raise ValueError(f"segment {i + 1}.speed_mps: expected 0 to the truck's {MAX_TRUCK_SPEED_MPS:g} m/s, "
+                             f"got {speed:g}")
         segments.append(Segment(duration, speed, radius))
     return tuple(segments)
 
@@ -112,15 +121,16 @@ def read_scenario(path: str | Path) -> Scenario:
         name = _text(tables, "name")
         if not name:
             raise ValueError("name: missing")
-        duration = _number(tables.get("duration_s"), "duration_s")
-        if duration <= 0:
-            raise ValueError(f"duration_s: must be > 0, got {duration}")
+        duration = check_duration_s(_number(tables.get("duration_s"), "duration_s"))
         segments = _segments(tables.get("segment", []))
         leader_path = None
         if "leader_path" in tables:
             if segments or "leader_start" in tables:
                 raise ValueError("a scenario has a leader_path or a leader_start with segments, not both")
-            leader_path = read_leader_path(path.parent / _text(tables, "leader_path"))
+            csv_name = _text(tables, "leader_path")
+            if Path(csv_name).name != csv_name or not csv_name:
+                raise ValueError(f"leader_path: expected a file name beside this file, got {brief(csv_name)}")
+            leader_path = read_leader_path(path.parent / csv_name)
             leader_start = Pose2D(*leader_path.pose_at(0.0))
         else:
             leader_start = _pose(tables.get("leader_start"), "leader_start")
@@ -133,9 +143,24 @@ def read_scenario(path: str | Path) -> Scenario:
     return load_toml(path, build, "scenario")
 
 
-def data_scenarios(folder: Path = SCENARIO_DIR) -> tuple[Scenario, ...]:
-    """Every ``*.toml`` scenario in ``folder``, by name."""
-    return tuple(sorted((read_scenario(p) for p in folder.glob("*.toml")), key=lambda s: s.name))
+def user_scenario_dir() -> Path:
+    """Where ``twin make-scenario`` writes a user's scenarios and every command finds them:
+    ``$XDG_DATA_HOME/follower-twin/scenarios``, by default ``~/.local/share/follower-twin/scenarios``."""
+    base = os.environ.get("XDG_DATA_HOME")
+    data = Path(base) if base and os.path.isabs(base) else Path.home() / ".local" / "share"
+    return data / "follower-twin" / "scenarios"
+
+
+def folder_scenarios(folder: Path) -> tuple[list[Scenario], list[str]]:
+    """Every ``*.toml`` scenario in ``folder`` (none when it is missing), by name, and one line per file that
+    cannot be read: it is skipped, and the others load."""
+    scenarios, problems = [], []
+    for path in sorted(folder.glob("*.toml")):
+        try:
+            scenarios.append(read_scenario(path))
+        except ValueError as err:
+            problems.append(f"{err}; skipped")
+    return sorted(scenarios, key=lambda s: s.name), problems
 
 
 def _pose_table(name: str, pose: Pose2D) -> list[str]:
@@ -146,7 +171,7 @@ def write_scenario(scenario: Scenario, folder: str | Path, header: str) -> Path:
     """``folder/NAME.toml`` (and ``NAME.leader_path.csv`` when the truck follows a path); ``header``
     becomes its first comment lines. Returns the TOML's path; ``read_scenario`` gives ``scenario`` back."""
     folder = Path(folder)
-    lines = [f"# {line}" for line in header.splitlines()]
+    lines = toml_comment(header).splitlines()
     lines += [f"name = {toml_value(str(scenario.name))}", f"description = {toml_value(str(scenario.description))}"]
     if scenario.source:
         lines.append(f"source = {toml_value(str(scenario.source))}")

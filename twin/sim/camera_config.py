@@ -53,6 +53,12 @@ class CameraConfig:
     """Standard deviation of the frame interval (the recorded runs: 0.020 and 0.021 s)."""
     latency_s: float = 0.1
     """Capture-to-command latency: the duties of a frame reach the motors this much later."""
+    pair_lag_s: float = 0.0
+    """Frames delivered in pairs: the second frame of a pair is this much older at its logged time than the
+    first (``onboard_camera.paired_capture_times``; 0: every frame's age is the same). The 2019 car's frames
+    fit 0.05 s: their single-frame shifts alternate small / large, about 2 / 15 px in a pivot, while their
+    logged intervals alternate 0.08 / 0.12 s. Used where frames are rendered at logged times (``twin
+    replay-duties``)."""
     width_px: int = FRAME_WIDTH_PX
     height_px: int = FRAME_HEIGHT_PX
     supersample: int = 1
@@ -69,5 +75,7 @@ class CameraConfig:
             raise ValueError(f"jitter_s: must be in [0, one frame interval), got {self.jitter_s!r}")
         if self.latency_s < 0.0:
             raise ValueError(f"latency_s: must be >= 0, got {self.latency_s!r}")
+        if not 0.0 <= self.pair_lag_s < 1.0 / self.rate_hz:
+            raise ValueError(f"pair_lag_s: must be in [0, one frame interval), got {self.pair_lag_s!r}")
         if self.supersample < 1 or self.width_px < 1 or self.height_px < 1:
             raise ValueError("width_px, height_px and supersample must be >= 1")

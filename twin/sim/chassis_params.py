@@ -15,16 +15,16 @@ import dataclasses
 import functools
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Callable, Optional
-
-from dm_control import mjcf
+from typing import TYPE_CHECKING, Any, Callable, Optional
 
 from controller.fields import REQUIRED, check_fields, flag, number, replace_from_table
 from controller.params import BASE_PRESET, OTHER_OWNERS, Params, ParamsFile, params_to_dict, read_params_file
 from controller.tomlfile import dumps_tables
 from models import MODELS_DIR
 from twin.sim.supply import Supply
-from twin.sim.mjcf_schema import ensure_dcmotor
+
+if TYPE_CHECKING:  # the dataclass and its table are plain data: `twin run --help` lists them without dm_control
+    from dm_control import mjcf
 
 FOLLOWER_XML = MODELS_DIR / "follower" / "follower.xml"
 TABLE = "twin"
@@ -165,6 +165,10 @@ def apply_chassis(follower: mjcf.RootElement, physics: ChassisParams) -> None:
 
 def parse_follower() -> mjcf.RootElement:
     """``follower.xml`` parsed by dm_control (which needs to learn ``<dcmotor>`` first)."""
+    from dm_control import mjcf
+
+    from twin.sim.mjcf_schema import ensure_dcmotor
+
     ensure_dcmotor()
     return mjcf.from_path(str(FOLLOWER_XML))
 

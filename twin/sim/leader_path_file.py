@@ -6,16 +6,25 @@ the truck along such a path instead of driving it from remote-control commands.
 from __future__ import annotations
 
 import csv
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from controller.tomlfile import read_text_file
+from twin.sim.room import ROOM_TEXT, first_off_floor
 
 PATH_COLUMNS = ("t_s", "x_m", "y_m", "yaw_deg", "source")
 """The columns of ``leader_path.csv``; ``source`` is ``seen`` or ``filled``."""
 SOURCES = ("seen", "filled")
 KNOT_TOLERANCE_S = 1e-9
 """A time this close to a row's is that row's (sums of 2 ms steps differ from their product in the last bit)."""
+MAX_TRUCK_SPEED_MPS = 2.0
+"""The truck's top speed on a path or a program: twice the fastest the 2019 truck was seen (0.96 m/s rebuilt
+from the logs, 0.9 m/s on the overhead videos)."""
+MAX_PATH_BYTES = 16 << 20
+"""A leader_path.csv is at most 16 MiB (an hour at 15 frames a second is about 4 MB); a larger one is refused unread."""
 
 
 @dataclass(frozen=True)
@@ -60,13 +69,14 @@ class LeaderPath:
 
 
 def read_leader_path(path: str | Path) -> LeaderPath:
-    """A ``leader_path.csv``; a bad file raises ``ValueError`` naming it, the line and the column."""
+    """A ``leader_path.csv``, on the room's floor at the truck's speeds at most; a bad file raises ``ValueError``
+    naming it, the line and the column."""
     path = Path(path)
+    text = read_text_file(path, "leader path", MAX_PATH_BYTES, expected="a leader_path.csv")
     try:
-        with open(path, newline="", encoding="utf-8") as f:
-            rows = list(csv.reader(f))
-    except (OSError, UnicodeDecodeError) as err:
-        raise ValueError(f"{path}: cannot read a leader path ({getattr(err, 'strerror', None) or err})") from None
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as err:
+        raise ValueError(f"{path}: not a CSV file ({err})") from None
     if not rows or tuple(c.strip() for c in rows[0]) != PATH_COLUMNS:
         raise ValueError(f"{path}: the header must be {','.join(PATH_COLUMNS)}")
     values: list[list[float]] = [[], [], [], []]
@@ -83,9 +93,26 @@ def read_leader_path(path: str | Path) -> LeaderPath:
             raise ValueError(f"{path}:{line}: column 'source': {row[4][:40]!r} is not one of {SOURCES}")
         seen.append(row[4].strip() == SOURCES[0])
     try:
-        return LeaderPath(*(np.array(v) for v in values), np.array(seen, bool))
+        leader = LeaderPath(*(np.array(v) for v in values), np.array(seen, bool))
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None
+    _check_on_floor_at_truck_speed(path, leader)
+    return leader
+
+
+def _check_on_floor_at_truck_speed(path: Path, leader: LeaderPath) -> None:
+    """``ValueError`` naming the line of the first row before the path's start, off the floor or too fast to reach."""
+    if leader.t_s[0] < 0:
+        raise ValueError(f"{path}:2: t_s is {leader.t_s[0]:g}, expected a time >= 0 s")
+    off = first_off_floor(leader.x_m, leader.y_m)
+    if off is not None:
+        raise ValueError(f"{path}:{off + 2}: x_m, y_m ({leader.x_m[off]:g}, {leader.y_m[off]:g}) "
+                         f"is outside {ROOM_TEXT}")
+    speed_mps = np.hypot(np.diff(leader.x_m), np.diff(leader.y_m)) / np.diff(leader.t_s)
+    fast = int(np.argmax(speed_mps))
+    if speed_mps[fast] > MAX_TRUCK_SPEED_MPS:
+        raise ValueError(f"{path}:{fast + 3}: the truck would move at {speed_mps[fast]:.3g} m/s from the row above, "
+                         f"above its {MAX_TRUCK_SPEED_MPS:g} m/s")
 
 
 def wrap_deg(angle_deg: float | np.ndarray) -> np.ndarray:

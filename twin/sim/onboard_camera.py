@@ -53,6 +53,32 @@ class LoggedClock:
         return next(self._times, math.inf)
 
 
+def paired_capture_times(logged_s: Sequence[float], pair_lag_s: float) -> np.ndarray:
+    """When frames logged at ``logged_s`` were captured, by a camera that delivers them in pairs.
+
+    A frame is the second of a pair when it follows an interval shorter than the run's median and the
+    frame before it is not one itself; it was captured ``pair_lag_s`` before its log time would say
+    (``CameraConfig.pair_lag_s``), the other frames at their log times. No capture goes before the
+    previous one. With ``pair_lag_s`` 0 these are the logged times.
+    """
+    times = np.asarray(logged_s, dtype=float)
+    if times.ndim != 1 or not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
+        raise ValueError("frame times: must be finite and never go back")
+    if not 0.0 <= pair_lag_s < math.inf:
+        raise ValueError(f"pair_lag_s: must be >= 0, got {pair_lag_s!r}")
+    capture = times.copy()
+    if pair_lag_s == 0.0 or len(times) < 3:
+        return capture
+    intervals = np.diff(times)
+    short = np.median(intervals)
+    second = False
+    for i in range(1, len(times)):
+        second = bool(intervals[i - 1] < short and not second)
+        if second:
+            capture[i] = max(times[i] - pair_lag_s, capture[i - 1])
+    return capture
+
+
 class AutoExposure:
     """A gain on radiance, steered so that the linear-light mean of the frames meets the target.
 

@@ -18,9 +18,9 @@ from dm_control import mjcf
 from models import MODELS_DIR
 from twin.sim.mjcf_schema import ensure_dcmotor
 from twin.sim.chassis_params import ChassisParams, apply_chassis, model_chassis, parse_follower
+from twin.sim.room import ROOM_XML
 
 TRUCK_XML = MODELS_DIR / "leader" / "truck.xml"
-ROOM_XML = MODELS_DIR / "arena" / "room.xml"
 BALLS = ("yellow", "green")
 
 

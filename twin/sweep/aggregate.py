@@ -2,8 +2,8 @@
 
 ``summary.csv`` has one line per (axis, value, outcome): ``n``, the estimate and its 95 %
 interval. ``summary.md`` has a table per axis. ``plots/AXIS.png`` draws each outcome against
-the axis with its interval bars. Rates (``RATES``) are shares of the ``ok`` runs with their
-Wilson score interval; means (``MEANS``) have a percentile bootstrap interval (``BOOTSTRAP``
+the axis with its interval bars, in a grid (``plot_axis``). Rates (``RATES``) are shares of the
+``ok`` runs with their Wilson score interval; means (``MEANS``) have a percentile bootstrap interval (``BOOTSTRAP``
 resamples from a fixed seed, so the same results give the same summary).
 """
 from __future__ import annotations
@@ -90,31 +90,61 @@ def group(table: pa.Table, axis: str) -> list[tuple[Any, int, dict[str, Estimate
     return [(v, len(g), _estimates(g)) for v in values for g in [[r for r in rows if r[axis] == v]]]
 
 
-def _plot(axis: str, groups: list[tuple[Any, int, dict[str, Estimate]]]) -> Figure:
+GRID_COLUMNS = 3
+"""``plots/AXIS.png`` puts its outcomes in rows of this many panels."""
+
+
+def plot_axis(axis: str, groups: list[tuple[Any, int, dict[str, Estimate]]]) -> Figure:
+    """Each outcome against ``axis`` with its 95 % interval, in a grid of ``GRID_COLUMNS``: a numeric axis
+    along x; named values down y (level, readable names), shared by a row; the runs per value in the
+    spare panel."""
+    from matplotlib.ticker import PercentFormatter
+
     outcomes = {**RATES, **MEANS}
-    fig = Figure(figsize=(3.2 * len(outcomes), 3.0), layout="constrained")
     numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v, _, _ in groups)
-    x = [v for v, _, _ in groups] if numeric else list(range(len(groups)))
-    for ax, (name, label) in zip(fig.subplots(1, len(outcomes)), outcomes.items()):
+    names = [_label(v) for v, _, _ in groups]
+    rows = math.ceil((len(outcomes) + 1) / GRID_COLUMNS)
+    height = 3.0 if numeric else 0.9 + 0.3 * len(groups)
+    fig = Figure(figsize=(11, height * rows), layout="constrained")
+    axes = fig.subplots(rows, GRID_COLUMNS, squeeze=False, sharey=not numeric)
+    for ax, (name, label) in zip(axes.flat, outcomes.items()):
         est = [e[name] for _, _, e in groups]
-        y = np.array([e.value for e in est])
+        value = np.array([e.value for e in est])
         err = np.maximum([[e.value - e.low for e in est], [e.high - e.value for e in est]], 0.0)
-        ax.errorbar(x, y, yerr=err, fmt="o-" if numeric else "o", capsize=3)
-        ax.set_title(label, fontsize=9)
-        ax.set_xlabel(axis, fontsize=8)
-        if not numeric:
-            ax.set_xticks(x, [_label(v) for v, _, _ in groups], rotation=30, ha="right", fontsize=7)
+        rate_axis = ax.yaxis if numeric else ax.xaxis
+        if numeric:
+            ax.errorbar([v for v, _, _ in groups], value, yerr=err, fmt="o-", capsize=3)
+            ax.set_xlabel(axis)
+        else:
+            ax.errorbar(value, np.arange(len(groups)), xerr=err, fmt="o", capsize=3)
+            ax.set_yticks(np.arange(len(groups)), names)
+            ax.set_ylim(len(groups) - 0.5, -0.5)  # the first value on top
+        if name in RATES:
+            (ax.set_ylim if numeric else ax.set_xlim)(-0.05, 1.05)
+            rate_axis.set_major_formatter(PercentFormatter(1.0))
+        ax.set_title(label, fontsize=10)
         ax.grid(True, alpha=0.3)
+    for ax in list(axes.flat)[len(outcomes):]:
+        ax.set_axis_off()
+    counts = "\n".join(f"  {name}: {runs}" for name, (_, runs, _) in zip(names, groups))
+    axes.flat[len(outcomes)].text(0.0, 1.0, f"by {axis}; runs per value:\n{counts}\n\nbars: 95 % intervals "
+                                  "(rates: Wilson,\nmeans: bootstrap)", va="top", fontsize=8,
+                                  transform=axes.flat[len(outcomes)].transAxes)
     return fig
+
+
+def check_group_by(axes: Sequence[str], columns: Sequence[str]) -> None:
+    """``ValueError`` naming the first of ``axes`` (``--group-by``) that is not one of ``columns``."""
+    unknown = [a for a in axes if a not in columns]
+    if unknown:
+        raise ValueError(f"--group-by {unknown[0]}: not a column of the results; axes: {list(columns)}")
 
 
 def write_summary(table: pa.Table, axes: Sequence[str], out_dir: Path) -> list[Path]:
     """summary.md, summary.csv and plots/AXIS.png of ``table`` grouped by each of ``axes``."""
     out_dir = Path(out_dir)
     axes = list(axes) or ["test"]
-    unknown = [a for a in axes if a not in table.column_names]
-    if unknown:
-        raise ValueError(f"--group-by {unknown[0]}: not a column of the results; axes: {table.column_names}")
+    check_group_by(axes, table.column_names)
     rows = table.to_pylist()
     failed = sum(r["status"] != "ok" for r in rows)
     lines = ["# Sweep summary", "", f"{len(rows)} runs, {failed} failed. Rates: share of the ok runs, "
@@ -131,7 +161,7 @@ def write_summary(table: pa.Table, axes: Sequence[str], out_dir: Path) -> list[P
             lines.append("| " + " | ".join(cells) + " |")
             csv_rows += [[axis, _label(value), name, e.n, e.value, e.low, e.high] for name, e in est.items()]
         lines += ["", f"![{axis}](plots/{_file_name(axis)}.png)", ""]
-        written.append(save_figure(_plot(axis, groups), out_dir / "plots" / f"{_file_name(axis)}.png"))
+        written.append(save_figure(plot_axis(axis, groups), out_dir / "plots" / f"{_file_name(axis)}.png"))
     (out_dir / "summary.md").write_text("\n".join(lines))
     with open(out_dir / "summary.csv", "w", newline="", encoding="utf-8") as file:
         writer = csv.writer(file, lineterminator="\n")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import logging
 import os
+import socket
 import sys
 import time
 from collections import deque
@@ -21,6 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
 
+from controller.runfolder import RunFolder
+from twin.sim.limits import CONNECT_TIMEOUT_S
 from twin.sweep.results import ResultsStore, axis_type, columns_for
 from twin.sweep.spec import Cell, SweepSpec
 from twin.sweep.worker import CellRunner, cell_row, first_line
@@ -60,6 +63,8 @@ def _start_ray(address: Optional[str], workers: Optional[int]) -> tuple[int, flo
         ray.init(address="local", num_cpus=workers or os.cpu_count(), include_dashboard=False, log_to_driver=False,
                  logging_level=logging.WARNING)
     else:
+        _check_answers(address)
+        os.environ.setdefault("RAY_gcs_server_port_wait_time_s", "1")  # one try to reach its GCS, not 20 (~40 s each)
         try:
             ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING)
         except (ConnectionError, ValueError, RuntimeError) as err:
@@ -68,17 +73,42 @@ def _start_ray(address: Optional[str], workers: Optional[int]) -> tuple[int, flo
     return max(1, min(workers or cpus, cpus)), time.perf_counter() - start
 
 
+def _check_answers(address: str) -> None:
+    """``ValueError`` within ``CONNECT_TIMEOUT_S`` when nothing takes a connection at ``address``'s HOST:PORT
+    (``auto`` is Ray's to resolve)."""
+    host, sep, port = address.split("://", 1)[-1].rpartition(":")
+    if not sep or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=CONNECT_TIMEOUT_S).close()
+    except OSError as err:
+        reason = "no answer" if isinstance(err, TimeoutError) else err.strerror or str(err)
+        raise ValueError(f"--address {address}: nothing answers there ({reason} within {CONNECT_TIMEOUT_S:g} s); "
+                         "start the head with `ray start --head`, or check HOST:PORT") from None
+
+
+def spec_columns(spec: SweepSpec) -> dict[str, type]:
+    """The columns of ``spec``'s results table (``twin.sweep.results.columns_for`` of its cells' axes)."""
+    names = list(dict.fromkeys(n for c in spec.cells for n in c.axes))
+    return columns_for({n: axis_type(c.axes.get(n) for c in spec.cells) for n in names})
+
+
 def run_sweep(spec: SweepSpec, out_dir: Path, *, address: Optional[str] = None, workers: Optional[int] = None,
               resume: bool = False, keep_runs: bool = False, progress: bool = False) -> SweepReport:
-    """Run the cells of ``spec`` not yet in ``out_dir``'s results; rows are written as cells finish."""
+    """Run the cells of ``spec`` not yet in ``out_dir``'s results, rows written as cells finish; the folder is
+    locked as ``twin run`` locks a run folder (``controller.runfolder``), so a second sweep into it is refused."""
+    with RunFolder(out_dir, mark=False):
+        return _run_sweep(spec, out_dir, address, workers, resume, keep_runs, progress)
+
+
+def _run_sweep(spec: SweepSpec, out_dir: Path, address: Optional[str], workers: Optional[int], resume: bool,
+               keep_runs: bool, progress: bool) -> SweepReport:
     import ray
     from ray.exceptions import RayActorError, RayError
 
     if workers is not None and workers < 1:
         raise ValueError(f"--workers: must be >= 1, got {workers}")
-    names = list(dict.fromkeys(n for c in spec.cells for n in c.axes))
-    columns = columns_for({n: axis_type(c.axes.get(n) for c in spec.cells) for n in names})
-    store = ResultsStore(out_dir, columns, resume=resume)
+    store = ResultsStore(out_dir, spec_columns(spec), resume=resume)
     done = store.done_keys
     todo = deque((cell, 1) for cell in spec.cells if cell.key not in done)
     skipped = len(spec.cells) - len(todo)

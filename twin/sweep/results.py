@@ -7,7 +7,8 @@ flushed and synced to ``results.csv`` when its cell finishes, so a ``kill -9`` l
 in flight; ``results.parquet`` (sorted by ``cell``) is rewritten at most every
 ``PARQUET_EVERY_S`` and at the end, through a temporary file renamed over the old one, so it is
 never torn. ``ResultsStore(resume=True)``
-reads ``results.csv`` back (a torn last line is dropped) and reports the keys already done.
+reads ``results.csv`` back (a line torn by a kill, the last or another, is dropped: its cell runs again) and
+reports the keys already done.
 
 CSV cells: ``true``/``false``, numbers as Python writes them (``nan`` too), empty for none.
 """
@@ -24,6 +25,8 @@ from typing import Any, Iterable, Mapping, Optional
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from controller.runfolder import part_path
+from controller.tomlfile import brief, read_text_file
 from twin.run_outcomes import OUTCOMES
 
 CSV_NAME, PARQUET_NAME = "results.csv", "results.parquet"
@@ -42,6 +45,8 @@ HOW_RUN_COLUMNS = ("wall_s", "realtime_factor", "worker", "attempts")
 """Columns that say how a sweep ran (clock, process, retries), not what it ran: they differ between two
 sweeps of the same spec, everything else is reproducible."""
 PARQUET_EVERY_S = 2.0
+MAX_CSV_BYTES = 256 << 20
+"""A results.csv of ``MAX_CELLS`` rows is about 100 MB; a larger one is refused unread."""
 _ARROW = {int: pa.int64(), float: pa.float64(), bool: pa.bool_(), str: pa.string()}
 
 
@@ -73,11 +78,17 @@ def _format(value: Any) -> str:
 
 
 def _parse(text: str, kind: type) -> Any:
+    """One CSV cell as ``kind``; ``ValueError`` when it is none (a bool is ``true`` or ``false``, an int fits int64)."""
     if text == "":
         return None
     if kind is bool:
+        if text not in ("true", "false"):
+            raise ValueError(f"{brief(text)} is not true or false")
         return text == "true"
-    return kind(text)
+    value = kind(text)
+    if kind is int and not -2 ** 63 <= value < 2 ** 63:
+        raise ValueError(f"{brief(text)} does not fit a 64-bit integer")
+    return value
 
 
 def _typed(value: Any, kind: type) -> Any:
@@ -108,19 +119,42 @@ class ResultsStore:
             self._write_text(",".join(self.columns) + "\n", "w")
 
     def _read(self) -> list[dict[str, Any]]:
-        text = self.csv_path.read_text(encoding="utf-8")
-        complete = text[:text.rfind("\n") + 1]  # a kill -9 may tear the last line
-        if complete != text:
-            self._write_text(complete, "w")
-        reader = csv.reader(io.StringIO(complete))
-        header = next(reader, None)
-        if header != list(self.columns):
+        """The finished cells of results.csv. A line torn by a kill (fewer cells than the header: the last line,
+        or any other) is no finished cell: it is dropped from the file, and its cell runs again."""
+        text = read_text_file(self.csv_path, "sweep results", MAX_CSV_BYTES, expected="a sweep's results.csv")
+        header, *lines = text[:text.rfind("\n") + 1].splitlines(keepends=True) or [""]
+        if next(csv.reader([header]), None) != list(self.columns):
             raise ValueError(f"{self.csv_path}: its columns are not this spec's (another spec wrote it); "
                              "use another --out")
-        return [{name: _parse(cell, self.columns[name]) for name, cell in zip(header, line)} for line in reader]
+        rows, kept = [], [header]
+        for number, line in enumerate(lines, start=2):
+            cells = next(csv.reader([line]), [])
+            if len(cells) < len(self.columns):
+                continue
+            rows.append(self._row(cells, number))
+            kept.append(line)
+        if "".join(kept) != text:  # rewritten whole, under its temporary name renamed over it
+            part = part_path(self.csv_path)
+            self._write_text("".join(kept), "w", part)
+            os.replace(part, self.csv_path)
+        return rows
 
-    def _write_text(self, text: str, mode: str) -> None:
-        with open(self.csv_path, mode, encoding="utf-8", newline="") as file:
+    def _row(self, cells: list[str], number: int) -> dict[str, Any]:
+        """Line ``number`` of results.csv as a row; ``ValueError`` naming the file, the line and the column."""
+        if len(cells) != len(self.columns):
+            raise ValueError(f"{self.csv_path}:{number}: {len(cells)} cells, the header has {len(self.columns)}")
+        row = {}
+        for (name, kind), cell in zip(self.columns.items(), cells):
+            try:
+                row[name] = _parse(cell, kind)
+            except ValueError as err:
+                raise ValueError(f"{self.csv_path}:{number}: column {name!r}: {err}") from None
+        if row["status"] not in ("ok", "failed") or not row["key"] or row["cell"] is None or row["cell"] < 0:
+            raise ValueError(f"{self.csv_path}:{number}: expected a cell >= 0, a key and the status ok or failed")
+        return row
+
+    def _write_text(self, text: str, mode: str, path: Optional[Path] = None) -> None:
+        with open(path or self.csv_path, mode, encoding="utf-8", newline="") as file:
             file.write(text)
             file.flush()
             os.fsync(file.fileno())

@@ -9,7 +9,8 @@ A cell of a sweep is a dict of axes, every value a TOML scalar::
 choices, so a cell's run is the run of ``twin run SCENARIO --preset P [--no-kalman] --seed S
 --set AXIS=VALUE ...``. The axes:
 
-- ``scenario``, ``preset``, ``kalman``, ``seed``, ``duration_s``;
+- ``scenario``, ``preset``, ``kalman``, ``seed``, ``duration_s``, ``controller`` (``module:factory`` or
+  ``path/to/file.py:factory``, ``controller.loader``; a relative path from the working directory);
 - ``params.SECTION.FIELD``: the controller's params (``controller.params``);
 - ``camera.FIELD``, ``exposure.FIELD``: the camera (``twin.sim.onboard_camera``);
 - ``twin.FIELD``: the follower's physics, a params file's ``[twin]`` table (``twin.sim.chassis_params``);
@@ -22,6 +23,7 @@ import tomllib
 from typing import Any, Mapping
 
 from controller.fields import replace_from_table
+from controller.loader import resolve
 from controller.params import Params, params_from_dict, preset
 from twin.sim.camera_config import CameraConfig, ExposureConfig
 from twin.scenario.faults import FaultConfig
@@ -30,11 +32,11 @@ from twin.sim.chassis_params import ChassisParams, model_chassis
 from twin.run import RunConfig
 from twin.scenario.catalog import get_scenario
 
-RUN_AXES = ("scenario", "preset", "kalman", "seed", "duration_s")
+RUN_AXES = ("scenario", "preset", "kalman", "seed", "duration_s", "controller")
 """Axes of one name; ``scenario`` is required."""
 AXIS_DEFAULTS = {"preset": "paper", "kalman": True}
 """What a cell runs unless it says otherwise (``twin run``'s defaults)."""
-_DEFAULTS = {**AXIS_DEFAULTS, "seed": 0, "duration_s": None}
+_DEFAULTS = {**AXIS_DEFAULTS, "seed": 0, "duration_s": None, "controller": None}
 _GROUPS = {  # prefix -> the dataclass whose fields it names
     "camera": CameraConfig, "exposure": ExposureConfig, "twin": ChassisParams,
     "scene": LookConfig, "fault": FaultConfig,
@@ -107,9 +109,10 @@ def run_config(cell: Mapping[str, Any]) -> RunConfig:
     params = params.with_kalman(values["kalman"])
     if isinstance(values["seed"], bool) or not isinstance(values["seed"], int) or values["seed"] < 0:
         raise ValueError(f"seed: expected a whole number >= 0, got {values['seed']!r}")
+    controller = None if values["controller"] is None else resolve(values["controller"]).spec
     config = RunConfig(get_scenario(values["scenario"]), params, seed=values["seed"],
                        duration_s=None if values["duration_s"] is None else float(values["duration_s"]),
-                       preset_name=values["preset"])
+                       preset_name=values["preset"], controller=controller)
     config = apply_axes(config, {k: v for k, v in cell.items() if k not in RUN_AXES})
     config.run_duration_s  # noqa: B018  (checks the duration and the faults' times)
     return config

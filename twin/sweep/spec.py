@@ -24,20 +24,23 @@
     twin.motor_constant_left_v_s_per_rad = {scale = [0.95, 1.05]}   # a factor on the cell's value
 
 A cell is one run (``twin.sweep.run_axes.run_config``); its key is a hash of all its axes, so a cell is the
-same cell in any spec that makes the same run. Errors name the table and the key.
+same cell in any spec that makes the same run. Errors name the table and the key. Seeds are 0-4294967295 and a
+spec makes at most 100000 cells (``twin.sim.limits``), counted before any is built.
 """
 from __future__ import annotations
 
 import hashlib
 import itertools
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from controller.tomlfile import load_toml
+from controller.tomlfile import brief, load_toml
+from twin.sim.limits import MAX_CELLS, MAX_SEED, check_seed
 from twin.sweep.run_axes import AXIS_DEFAULTS, RUN_AXES, axis_value, check_axis, run_config
 
 TABLES = ("test", "grid", "random", "randomize", "claims")
@@ -102,21 +105,48 @@ def _axes(table: Mapping[str, Any], where: str) -> dict[str, Any]:
     return axes
 
 
-def _seeds(value: Any) -> list[int]:
+def _whole(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _count(value: Any, where: str) -> int:
+    """A count of ``where`` in 1-``MAX_CELLS`` (every count of a spec makes cells), else ``ValueError``."""
+    if not _whole(value) or not 1 <= value <= MAX_CELLS:
+        raise ValueError(f"{where}: expected a whole number in 1-{MAX_CELLS}, got {brief(value)}")
+    return value
+
+
+def _seeds(value: Any) -> list[int] | range:
+    """``seeds = N`` (0 to N-1), ``[a, b, ...]`` or ``{start, count}``: each seed in 0-``MAX_SEED``, none twice,
+    at most ``MAX_CELLS``; checked without building them."""
     if isinstance(value, dict) and set(value) == {"start", "count"}:
-        value = list(range(value["start"], value["start"] + value["count"]))
-    elif isinstance(value, int) and not isinstance(value, bool):
-        value = list(range(value))
-    if not isinstance(value, list) or not value or not all(isinstance(s, int) and not isinstance(s, bool)
-                                                         and s >= 0 for s in value):
-        raise ValueError(f"seeds: expected a count >= 1, a list of seeds >= 0 or {{start, count}}, got {value!r}")
+        start, count = check_seed(value["start"], "seeds.start"), _count(value["count"], "seeds.count")
+        check_seed(start + count - 1, "seeds: start + count - 1")
+        return range(start, start + count)
+    if _whole(value):
+        return range(_count(value, "seeds"))
+    if not isinstance(value, list) or not value:
+        raise ValueError(f"seeds: expected a count in 1-{MAX_CELLS}, a list of seeds in 0-{MAX_SEED} or "
+                         f"{{start, count}}, got {brief(value)}")
+    _count(len(value), "seeds: the list's length")
+    listed: set[int] = set()
+    for i, seed in enumerate(value):
+        if check_seed(seed, f"seeds[{i}]") in listed:
+            raise ValueError(f"seeds: seed {seed} is listed twice")
+        listed.add(seed)
     return value
 
 
 def _range(where: str, value: Any) -> tuple[float, float]:
     if (not isinstance(value, list) or len(value) != 2
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
-        raise ValueError(f"{where}: expected [min, max], got {value!r}")
+        raise ValueError(f"{where}: expected [min, max], got {brief(value)}")
+    try:
+        finite = all(math.isfinite(float(v)) for v in value) and math.isfinite(float(value[1]) - float(value[0]))
+    except OverflowError:
+        finite = False
+    if not finite or all(_whole(v) for v in value) and not -2 ** 62 <= value[0] <= value[1] <= 2 ** 62:
+        raise ValueError(f"{where}: expected finite [min, max] (integers within +-2^62), got {brief(value)}")
     if value[0] > value[1]:
         raise ValueError(f"{where}: min {value[0]!r} > max {value[1]!r}")
     return value[0], value[1]
@@ -132,33 +162,37 @@ def _grid(table: Mapping[str, Any]) -> list[dict[str, Any]]:
     axes = _axes(table, "grid.")
     for name, values in axes.items():
         if not isinstance(values, list):
-            raise ValueError(f"grid.{name}: expected a list of values, got {values!r}")
+            raise ValueError(f"grid.{name}: expected a list of values, got {brief(values)}")
         if not values:
             raise ValueError(f"grid.{name}: empty list (a grid axis needs at least one value)")
+    combinations = math.prod(len(values) for values in axes.values())
+    if combinations > MAX_CELLS:
+        raise ValueError(f"grid: its lists make {combinations} cells, at most {MAX_CELLS}")
     names = list(axes)
     return [dict(zip(names, combo)) for combo in itertools.product(*(axes[n] for n in names))]
 
 
 def _random(table: Mapping[str, Any]) -> list[dict[str, Any]]:
     table = dict(table)
-    samples, seed = table.pop("samples", None), table.pop("seed", 0)
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise ValueError(f"random.samples: expected a whole number >= 1, got {samples!r}")
+    samples = _count(table.pop("samples", None), "random.samples")
+    seed = check_seed(table.pop("seed", 0), "random.seed")
     ranges = {name: _range(f"random.{name}", v) for name, v in _axes(table, "random.").items()}
     rng = np.random.default_rng(seed)
     return [{name: _draw(rng, *ranges[name]) for name in sorted(ranges)} for _ in range(samples)]
 
 
 @dataclass(frozen=True)
-class _Randomizer:
+class Randomizer:
+    """A spec's ``[randomize]`` table: the domain randomisation drawn per seed (also ``FollowerTwin-v0``'s)."""
+
     seed: int
     ranges: dict[str, tuple[tuple[float, float], bool]]
     """axis -> ((min, max), scale: a factor on the cell's value)."""
 
     @classmethod
-    def parse(cls, table: Mapping[str, Any]) -> "_Randomizer":
+    def parse(cls, table: Mapping[str, Any]) -> "Randomizer":
         table = dict(table)
-        seed = table.pop("seed", 0)
+        seed = check_seed(table.pop("seed", 0), "randomize.seed")
         ranges = {}
         for name, value in _flatten(table, _is_range).items():
             try:
@@ -195,9 +229,13 @@ def build_spec(data: dict[str, Any], name: str = "sweep") -> SweepSpec:
         raise ValueError("test: expected one or more [[test]] tables")
     grid = _grid(data.get("grid", {}))
     samples = _random(data["random"]) if "random" in data else [{}]
-    randomizer = _Randomizer.parse(data.get("randomize", {}))
+    randomizer = Randomizer.parse(data.get("randomize", {}))
+    total = len(tests) * len(grid) * len(samples) * len(seeds)
+    if total > MAX_CELLS:
+        raise ValueError(f"the spec makes {total} cells ({len(tests)} tests x {len(grid)} grid points x "
+                         f"{len(samples)} samples x {len(seeds)} seeds), at most {MAX_CELLS}")
     cells: list[Cell] = []
-    seen: dict[str, str] = {}
+    seen: dict[str, tuple[int, str]] = {}
     for t, test in enumerate(tests):
         test = dict(test)
         test_name = test.pop("name", None) or f"test{t}"
@@ -206,13 +244,18 @@ def build_spec(data: dict[str, Any], name: str = "sweep") -> SweepSpec:
             axes = {**AXIS_DEFAULTS, **fixed, **point, **sample, "seed": seed}
             try:
                 axes = randomizer.draw(axes)
-                run_config(axes)
+                controller = run_config(axes).controller
             except ValueError as err:
                 raise ValueError(f"test {test_name}: {err}") from None
+            if controller is not None:  # the file's absolute path, for workers in any folder
+                axes["controller"] = controller
             cell = Cell(len(cells), test_name, s, axes)
             if cell.key in seen:
-                raise ValueError(f"test {test_name}: makes the same runs as test {seen[cell.key]}")
-            seen[cell.key] = test_name
+                other, other_name = seen[cell.key]
+                raise ValueError(f"test {test_name}: " + ("two of its cells make the same run (a [grid] list holds a "
+                                                          "value twice)" if other == t else
+                                                          f"makes the same runs as test {other_name}"))
+            seen[cell.key] = (t, test_name)
             cells.append(cell)
     names = sorted({n for c in cells for n in c.axes})
     swept = tuple(n for n in names if len({json.dumps(c.axes.get(n)) for c in cells}) > 1

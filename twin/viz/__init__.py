@@ -1,1 +1,1 @@
-"""What people look at: plots, videos, the rendered runs and the report."""
+"""What people look at: plots, videos, the rendered runs, every folder's index.html and the report."""

@@ -1,9 +1,9 @@
-"""Videos of finished runs: the overhead view re-rendered from the logged poses, beside the
-onboard frames, the target mask and the telemetry (``twin render DIR``, ``twin run --video``).
+"""Videos of finished runs (``twin render DIR``, ``twin run --video``): the whole run's floor from
+above, re-rendered from the logged poses with both cars' trails (``twin.viz.overhead``), beside the
+onboard frame, its mask and the log (``twin.viz.panels``), in ``twin.viz.video``'s 1280x720 layout.
 
-The overhead camera is a free MuJoCo camera above the midpoint of the two cars, raised
-until both fit in its view. It can run at a multiple of the camera's rate: in between
-two frames the poses are interpolated linearly (yaw along the shorter arc).
+The overhead view can run at a multiple of the camera's rate: in between two frames the poses are
+interpolated linearly (yaw along the shorter arc).
 """
 from __future__ import annotations
 
@@ -13,23 +13,35 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Optional, Sequence
 
-import mujoco
 import numpy as np
 
+from controller.params import PerceptionParams, load_params
 from controller.runfolder import RunFolder, check_complete
-from controller.runlog import CSV_NAME, NPZ_NAME, load_run
-from twin.sim.onboard_camera import make_renderer
+from controller.runlog import CSV_NAME, NPZ_NAME, PARAMS_NAME, load_run
+from twin.sim.limits import MAX_OVERHEAD_FACTOR
 from twin.sim.physics import Pose2D, TwinPhysics
-from twin.viz.video import RunVideo, text_lines
 from twin.sim.world import WorldOptions
+from twin.viz.overhead import (
+    FOLLOWER_COLOR,
+    LEADER_COLOR,
+    OverheadView,
+    Track,
+    legend_entries,
+    overhead_image,
+    pose_scene,
+    view_of_run,
+)
+from twin.viz.panels import TIMELINE_KEY, ball_states, camera_panel, frame_marks, log_lines, log_panel, mask_panel
+from twin.viz.video import LOG_SIZE_PX, OVERHEAD_SIZE_PX, RunVideo, compose
 
 Columns = Mapping[str, np.ndarray]
 
-OVERHEAD_SIZE_PX = (240, 320)
-"""(height, width) of the overhead view."""
-OVERHEAD_FOVY_DEG = 45.0
-MARGIN_M = 0.35
-"""Floor kept in view around the two cars."""
+__all__ = ["pose_scene"]  # here for twin.viz.playback, at home in twin.viz.overhead
+
+OVERHEAD_TITLE = "Overhead: the twin's truth over the whole run"
+CAMERA_TITLE = "Car's camera: + peak, o centroid"
+MASK_TITLE = "Mask (Eq. 11), window R_s"
+LOG_TITLE = "Controller log"
 
 
 @dataclass(frozen=True)
@@ -43,10 +55,16 @@ class RunFrames:
     """(N, H, W) bool target masks, likewise."""
     camera_hz: float
     ball: str = "yellow"
+    perception: Optional[PerceptionParams] = None
+    """The run's perception (marks the peak, centroid and search window); None: the defaults for ``ball``."""
+
+    def perception_params(self) -> PerceptionParams:
+        return self.perception or PerceptionParams(color=self.ball)
 
 
 def load_run_frames(run_dir: str | Path) -> RunFrames:
-    """A finished ``twin run`` folder through ``controller.runlog.load_run``, with ``summary.json``'s camera rate and ball."""
+    """A finished ``twin run`` folder through ``controller.runlog.load_run``, with ``summary.json``'s camera rate and
+    ball and ``params.toml``'s perception."""
     run_dir = Path(run_dir)
     check_complete(run_dir)
     for name in (CSV_NAME, NPZ_NAME, "summary.json"):
@@ -66,48 +84,12 @@ def load_run_frames(run_dir: str | Path) -> RunFrames:
         raise ValueError(f"{summary_path}: unreadable ({type(err).__name__}: {err})") from None
     if not (math.isfinite(camera_hz) and camera_hz > 0):
         raise ValueError(f"{summary_path}: camera_hz must be a positive rate, got {camera_hz!r}")
-    return RunFrames(run.log, run.camera, run.mask, camera_hz, ball)
+    perception = load_params(run_dir / PARAMS_NAME).perception if (run_dir / PARAMS_NAME).is_file() else None
+    return RunFrames(run.log, run.camera, run.mask, camera_hz, ball, perception)
 
 
-class OverheadCamera:
-    """Renders the floor from above, framing both cars."""
-
-    def __init__(self, physics: TwinPhysics, size_px: tuple[int, int] = OVERHEAD_SIZE_PX) -> None:
-        self.physics = physics
-        self._renderer = make_renderer(physics.model.ptr, *size_px)
-        self._camera = mujoco.MjvCamera()
-        self._camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-        self._camera.elevation = -75.0
-        self._camera.azimuth = 90.0
-        physics.model.ptr.vis.global_.fovy = OVERHEAD_FOVY_DEG
-        aspect = size_px[1] / size_px[0]
-        self._half_view = math.tan(math.radians(OVERHEAD_FOVY_DEG / 2))  # of the shorter side
-        self._aspect = aspect
-        self._pixels = np.empty(size_px + (3,), np.uint8)
-
-    def render(self, follower: Pose2D, leader: Pose2D, sheet_raised: bool) -> np.ndarray:
-        """(H, W, 3) uint8 view with both cars in frame."""
-        p = self.physics
-        p.place_follower(follower)
-        p.place_leader(leader)
-        p.sync_kinematics()
-        p.hold_sheet(sheet_raised)
-        p.sync_kinematics()
-        dx, dy = leader.x_m - follower.x_m, leader.y_m - follower.y_m
-        half_x = abs(dx) / 2 + MARGIN_M  # image width runs along x (azimuth 90)
-        half_y = abs(dy) / 2 + MARGIN_M
-        self._camera.lookat[:] = ((follower.x_m + leader.x_m) / 2, (follower.y_m + leader.y_m) / 2, 0.05)
-        self._camera.distance = max(half_y, half_x / self._aspect) / self._half_view
-        self._renderer.update_scene(p.data.ptr, camera=self._camera)
-        self._renderer.render(out=self._pixels)
-        return self._pixels.copy()
-
-    def close(self) -> None:
-        self._renderer.close()
-
-
-def _pose(cols: Columns, prefix: str, i: int, j: int, w: float) -> Pose2D:
-    """The pose of row i, moved a share ``w`` of the way to row j."""
+def pose_between(cols: Columns, prefix: str, i: int, j: int, w: float) -> Pose2D:
+    """The pose (``prefix``: follower or leader) of row i, moved a share ``w`` of the way to row j."""
     x = (1 - w) * cols[f"{prefix}_x_m"][i] + w * cols[f"{prefix}_x_m"][j]
     y = (1 - w) * cols[f"{prefix}_y_m"][i] + w * cols[f"{prefix}_y_m"][j]
     a, b = cols[f"{prefix}_yaw_deg"][i], cols[f"{prefix}_yaw_deg"][j]
@@ -124,20 +106,34 @@ def frame_rates_hz(t_s: np.ndarray) -> np.ndarray:
 
 
 def check_overhead_factor(overhead_factor: object, name: str = "overhead_factor") -> int:
-    """``overhead_factor`` if it is a whole number >= 1, else ``ValueError`` naming ``name``."""
-    if isinstance(overhead_factor, bool) or not isinstance(overhead_factor, int) or overhead_factor < 1:
-        raise ValueError(f"{name}: must be a whole number >= 1, got {overhead_factor!r}")
+    """``overhead_factor`` if it is a whole number in 1-``MAX_OVERHEAD_FACTOR``, else ``ValueError`` naming ``name``."""
+    if isinstance(overhead_factor, bool) or not isinstance(overhead_factor, int) \
+            or not 1 <= overhead_factor <= MAX_OVERHEAD_FACTOR:
+        raise ValueError(f"{name}: must be a whole number in 1-{MAX_OVERHEAD_FACTOR}, got {overhead_factor!r}")
     return overhead_factor
+
+
+def run_tracks(cols: Columns, follower: str = "follower") -> tuple[Track, Track]:
+    """The follower's (named ``follower``) and the truck's paths of a twin run: its ground-truth poses."""
+    t = np.asarray(cols["t_s"], float)
+    return (Track(follower, t, cols["follower_x_m"], cols["follower_y_m"], FOLLOWER_COLOR, 4),
+            Track("truck", t, cols["leader_x_m"], cols["leader_y_m"], LEADER_COLOR))
 
 
 def render_video(run: RunFrames, path: str | Path, *, overhead_factor: int = 1, progress: bool = False) -> Path:
     """Write the run's MP4: ``overhead_factor`` overhead frames per camera frame, at that multiple of its rate."""
     check_overhead_factor(overhead_factor)
     cols = run.columns
-    n = len(cols["t_s"])
-    physics = TwinPhysics.from_world(WorldOptions(ball=run.ball), own_model=True)  # the overhead fovy below
-    overhead = OverheadCamera(physics)
-    rates = frame_rates_hz(cols["t_s"])
+    t = np.asarray(cols["t_s"], float)
+    n = len(t)
+    physics = TwinPhysics.from_world(WorldOptions(ball=run.ball), own_model=True)  # the overhead's larger buffer
+    tracks = run_tracks(cols)
+    view = view_of_run(physics, tracks, OVERHEAD_SIZE_PX)
+    sheet, visible = np.asarray(cols["sheet_raised"], bool), np.asarray(cols["visible"], bool)
+    legend = legend_entries(tracks, bool(sheet.any()))
+    timelines = [(TIMELINE_KEY, t, ball_states(visible, cols["coasting"]))]
+    perception = run.perception_params()
+    rates = frame_rates_hz(t)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -146,17 +142,24 @@ def render_video(run: RunFrames, path: str | Path, *, overhead_factor: int = 1, 
         with RunVideo(path, fps=run.camera_hz * overhead_factor) as video:
             for i in range(n):
                 row = {name: values[i] for name, values in cols.items()}
-                lines = text_lines(row, rates[i])
+                frame = np.asarray(run.camera[i])
+                marks = frame_marks(frame, perception, np.asarray(run.masks[i]))
+                camera, mask = camera_panel(frame, marks), mask_panel(frame, marks)
+                log = log_panel(LOG_SIZE_PX, log_lines(row, rates[i]),
+                                [("duty left", row["duty_left"]), ("duty right", row["duty_right"])], timelines, t[i])
                 j = min(i + 1, n - 1)
                 for k in range(overhead_factor):
                     w = k / overhead_factor
-                    view = overhead.render(_pose(cols, "follower", i, j, w), _pose(cols, "leader", i, j, w),
-                                           bool(cols["sheet_raised"][i]))
-                    video.add(view, run.camera[i], run.masks[i], lines)
+                    overhead = overhead_image(view, pose_between(cols, "follower", i, j, w),
+                                              pose_between(cols, "leader", i, j, w), now_s=(1 - w) * t[i] + w * t[j],
+                                              seen=bool(visible[i]), sheet_raised=bool(sheet[i]), tracks=tracks,
+                                              legend=legend)
+                    video.add(compose((OVERHEAD_TITLE, overhead), (CAMERA_TITLE, camera), (MASK_TITLE, mask),
+                                      (LOG_TITLE, log)))
                 if bar is not None:
                     bar.update(1)
     finally:
-        overhead.close()
+        view.close()
         if bar is not None:
             bar.close()
     return Path(path)
@@ -182,13 +185,14 @@ def render_run_dir(run_dir: str | Path, out_path: Optional[str | Path] = None, *
     return path
 
 
-def render_overhead(follower_pose: Pose2D, leader_pose: Pose2D, *, size_px: tuple[int, int] = OVERHEAD_SIZE_PX,
+def render_overhead(follower_pose: Pose2D, leader_pose: Pose2D, *, size_px: tuple[int, int] = (240, 320),
                     world: Optional[WorldOptions] = None, sheet_raised: bool = False) -> np.ndarray:
     """One overhead view, (height, width, 3) uint8 of ``size_px``, framing both cars at these poses."""
-    physics = TwinPhysics.from_world(world or WorldOptions())
+    physics = TwinPhysics.from_world(world or WorldOptions(), own_model=max(size_px) > 480)  # a larger buffer
     physics.reset()
-    camera = OverheadCamera(physics, size_px)
+    view = OverheadView(physics, (np.array([follower_pose.x_m, leader_pose.x_m]),
+                                  np.array([follower_pose.y_m, leader_pose.y_m])), size_px)
     try:
-        return camera.render(follower_pose, leader_pose, sheet_raised)
+        return view.render(follower_pose, leader_pose, sheet_raised)
     finally:
-        camera.close()
+        view.close()

@@ -5,7 +5,7 @@ sporadic obscuration with and without it, twice: on the invented scenarios and o
 rebuilt from the 2019 runs (``circle-2019``, ``left-turn-2019``, ``sporadic-obscuration-2019``).
 Each goes to ``OUT/<name>/`` (telemetry, summary, frames, range_angle.png, run.mp4);
 ``OUT/fig5.png`` and ``OUT/fig5_2019.png`` lay them out like Fig. 5 and ``OUT/report.md``
-tabulates their summary numbers.
+tabulates their summary numbers; ``OUT/index.html`` shows them all (``twin.viz.page``).
 """
 from __future__ import annotations
 
@@ -15,12 +15,13 @@ from typing import Callable, Optional, Sequence
 
 from controller.params import Params
 from controller.runfolder import RunFolder
+from twin.run import RunConfig, RunResult
+from twin.scenario.catalog import get_scenario
 from twin.sim.camera_config import CameraConfig
 from twin.sim.chassis_params import ChassisParams
+from twin.viz.page import PAGE_NAME, folder_page, write_page
 from twin.viz.plots import fig5_figure, save_figure
-from twin.run import RunConfig, RunResult
 from twin.viz.run_outputs import run_and_write
-from twin.scenario.catalog import get_scenario
 
 
 @dataclass(frozen=True)
@@ -64,7 +65,7 @@ REPORT_FIGURES = (
                                   "sheet, the 30 s circle's radius, speed and direction)", FIG5_2019_TESTS),
 )
 
-REPORT_OUTPUTS = tuple(f.file for f in REPORT_FIGURES) + ("report.md",)
+REPORT_OUTPUTS = tuple(f.file for f in REPORT_FIGURES) + ("report.md", "index.html")
 """The report's own files in its folder (each test's are in its subfolder)."""
 
 TABLE_COLUMNS = (
@@ -133,5 +134,8 @@ def write_report(out_dir: Path, params: Params, camera: CameraConfig, seed: int,
             *sections,
         ]
         folder.part(folder.path / "report.md").write_text("\n".join(lines))
+        tests = [f"{t.name}/{PAGE_NAME}" for figure in figures for t in figure.tests]
+        write_page(folder_page("The report's Fig. 5 tests in the twin", markdown=["\n".join(lines[2:])],
+                               files=["report.md", *tests]), folder.part(folder.path / PAGE_NAME))
         folder.commit()
     return folder.path / "report.md"
