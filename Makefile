@@ -77,9 +77,9 @@ clean:
 
 # the 2019 runs' scenarios in twin/scenario/scenario_data, rebuilt from data/ (twin make-scenario)
 scenarios: gl
-	$(BIN)/twin make-scenario data/real_runs/leftTurnKalman --name left-turn-2019 \
+	$(BIN)/twin make-scenario data/real_runs/leftTurnKalman --name left-turn-2019 --out twin/scenario/scenario_data \
 	  --description "the 2019 leftTurnKalman run: the truck's U-turn out of view, rebuilt from the car's log"
-	$(BIN)/twin make-scenario data/real_runs/sporadicObscurationNoKalman --name sporadic-obscuration-2019 \
+	$(BIN)/twin make-scenario data/real_runs/sporadicObscurationNoKalman --name sporadic-obscuration-2019 --out twin/scenario/scenario_data \
 	  --description "the 2019 sporadicObscurationNoKalman run: the truck's path and the sheet's times from the log"
-	$(BIN)/twin make-scenario data/overhead/30sCircle.toml --name circle-2019 \
+	$(BIN)/twin make-scenario data/overhead/30sCircle.toml --name circle-2019 --out twin/scenario/scenario_data \
 	  --description "the 2019 30 s circle: 1.185 m radius, 0.409 m/s, counter-clockwise (overhead video)"

@@ -19,22 +19,23 @@ import dataclasses
 from twin.sim.gl import choose_backend
 
 choose_backend()  # a program: the OpenGL backend before MuJoCo loads
+from benchmarks.table import publish, table_head, table_row  # noqa: E402
 from calibration.fit.calibrate import MAX_EVALUATIONS, Calibration, calibrate  # noqa: E402
-from calibration.runs.domain_gap import domain_gap  # noqa: E402
 from calibration.fit.measurements import DEFAULT_MEASUREMENTS, Measurements, load_measurements  # noqa: E402
+from calibration.runs.domain_gap import domain_gap  # noqa: E402
 from calibration.runs.replay_duties import TOLERANCE_FRAC, bins_verdict, frame_fit, replay_run  # noqa: E402
 from controller.params import preset  # noqa: E402
-from benchmarks.table import publish, table_head, table_row  # noqa: E402
+from twin.sim.chassis_params import ChassisParams, load_chassis, model_chassis  # noqa: E402
 from twin.sim.fixed_duty_motion import measure_motion  # noqa: E402
 from twin.sim.physics import SUPPLY_BLOCK_STEPS, TwinPhysics  # noqa: E402
-from twin.sim.chassis_params import ChassisParams, load_chassis, model_chassis  # noqa: E402
 
 GOAL_S = 60.0
 SECTION3 = DEFAULT_MEASUREMENTS.with_name("twin_section3.toml")
 
 
 def starts() -> list[tuple[str, ChassisParams]]:
-    """The model's defaults, and a start as far off as a user's car may be (motors 15 % weak, twice the friction, no toe)."""
+    """The model's defaults, and a start as far off as a user's car may be (motors 15 % weak, twice the friction,
+    no toe)."""
     defaults = model_chassis()
     far = dataclasses.replace(
         defaults,

@@ -15,11 +15,11 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
+from benchmarks.table import publish
 from controller.follower import Follower
 from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
 from controller.params import preset
 from controller.perception import detect
-from benchmarks.table import publish
 from controller.reference import plain_area_pct, plain_mask
 
 SIZES = tuple((k * FRAME_WIDTH_PX, k * FRAME_HEIGHT_PX) for k in (1, 2, 4, 8))
@@ -95,7 +95,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--repeat", type=int, default=7, help="batches per measurement (median taken)")
     args = ap.parse_args(argv)
     publish("controller", f"controller: microseconds per frame (goal: detect >= 2x plain at "
-                          f"{FRAME_WIDTH_PX}x{FRAME_HEIGHT_PX}, >= 8x at 4 times that)\n" + format_table(run(args.repeat)))
+                          f"{FRAME_WIDTH_PX}x{FRAME_HEIGHT_PX}, >= 8x at 4 times that)\n"
+                          + format_table(run(args.repeat)))
     return 0
 
 

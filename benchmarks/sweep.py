@@ -19,8 +19,8 @@ from twin.sim.gl import choose_backend
 choose_backend()  # a program: the OpenGL backend before MuJoCo loads (the Ray workers inherit MUJOCO_GL)
 
 from benchmarks.table import publish, table_head, table_row  # noqa: E402
-from twin.sweep.results import CSV_NAME, read_results, reproducible  # noqa: E402
 from twin.sweep.ray_sweep import run_sweep  # noqa: E402
+from twin.sweep.results import CSV_NAME, read_results, reproducible  # noqa: E402
 from twin.sweep.spec import load_spec  # noqa: E402
 
 CELLS = 40
@@ -73,14 +73,18 @@ def main(argv: list[str] | None = None) -> None:
         _killed_and_resumed(spec_path, Path(tmp) / "killed")
         same = reproducible(read_results(Path(tmp) / "killed")) == reproducible(read_results(two_dir))
         lines = [*table_head("sweep", "same run"),
-                 table_row(f"{CELLS} cells ({CELL_S:g} s left turn), 1 worker, best of {REPEATS}", f"{one.wall_s:.1f} s", "", ""),
+                 table_row(f"{CELLS} cells ({CELL_S:g} s left turn), 1 worker, best of {REPEATS}",
+                           f"{one.wall_s:.1f} s", "", ""),
                  table_row(f"{CELLS} cells, 2 workers", f"{two.wall_s:.1f} s", "", ""),
-                 table_row("speed-up, 2 workers against 1", f"{one.wall_s / two.wall_s:.2f}x", "1 worker", ">= 1.8x on 2 cores"),
-                 table_row("Ray and actors start-up, 1 / 2 workers", f"{one.ray_start_s:.1f} / {two.ray_start_s:.1f} s", "", ""),
+                 table_row("speed-up, 2 workers against 1", f"{one.wall_s / two.wall_s:.2f}x",
+                           "1 worker", ">= 1.8x on 2 cores"),
+                 table_row("Ray and actors start-up, 1 / 2 workers",
+                           f"{one.ray_start_s:.1f} / {two.ray_start_s:.1f} s", "", ""),
                  table_row("closed loop per cell, 1 / 2 workers (machine load)",
                       f"{_mean_loop_s(one_dir):.2f} / {_mean_loop_s(two_dir):.2f} s", "",
                       "equal when 2 cores are free"),
-                 table_row(f"kill -9 after {KILL_AFTER} rows, --resume: same table", "yes" if same else "NO", "uninterrupted", "yes")]
+                 table_row(f"kill -9 after {KILL_AFTER} rows, --resume: same table",
+                           "yes" if same else "NO", "uninterrupted", "yes")]
         if "--fig5" in argv:
             start = time.perf_counter()
             fig5 = run_sweep(load_spec(FIG5_SPEC), Path(tmp) / "fig5")

@@ -26,14 +26,14 @@ from typing import Callable  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from controller.follower import Follower  # noqa: E402
-from controller.params import preset  # noqa: E402
-from controller.frame_size import FRAME_SHAPE  # noqa: E402
-from twin.sim import gl  # noqa: E402
-from twin.sim.onboard_camera import CameraConfig, OnboardCamera, give_back_renderer, take_renderer  # noqa: E402
 from benchmarks.table import publish, table_head, table_row  # noqa: E402
+from controller.follower import Follower  # noqa: E402
+from controller.frame_size import FRAME_SHAPE  # noqa: E402
+from controller.params import preset  # noqa: E402
 from twin.run import ClosedLoop, RunConfig, run  # noqa: E402
 from twin.scenario.catalog import get_scenario  # noqa: E402
+from twin.sim import gl  # noqa: E402
+from twin.sim.onboard_camera import CameraConfig, OnboardCamera, give_back_renderer, take_renderer  # noqa: E402
 from twin.sim.physics import SUPPLY_BLOCK_STEPS, Pose2D, TwinPhysics  # noqa: E402
 from twin.sim.world import WorldOptions, build_world  # noqa: E402
 
@@ -82,7 +82,8 @@ def physics_costs_us() -> dict[str, float]:
         if solver != m.opt.solver:
             other = _circling(TwinPhysics.from_mjcf_model(build_world()))
             other.model.ptr.opt.solver = solver
-            costs[f"mj_step {name}"] = _best_s(lambda: mujoco.mj_step(other.model.ptr, other.data.ptr, steps)) / steps * 1e6
+            costs[f"mj_step {name}"] = _best_s(
+                lambda: mujoco.mj_step(other.model.ptr, other.data.ptr, steps)) / steps * 1e6
     return costs
 
 
@@ -149,7 +150,8 @@ def frame_loop_s(config: RunConfig, block_steps: int) -> tuple[float, int, dict[
     loop = ClosedLoop(config)
     loop.physics.set_supply_block_steps(block_steps)
     parts = dict.fromkeys(("physics (advance)", "camera (render, exposure)", "controller (Follower.step)"), 0.0)
-    for (owner, name), part in zip(((loop.physics, "advance"), (loop.camera, "capture"), (loop.follower, "step")), parts):
+    for (owner, name), part in zip(((loop.physics, "advance"), (loop.camera, "capture"),
+                                    (loop.follower, "step")), parts):
         setattr(owner, name, _timed(parts, part, getattr(owner, name)))
     frames = 0
     try:
@@ -233,7 +235,8 @@ def main() -> None:
     glue_us = step_us["advance"] - step_us["mj_step"] - step_us["supply"] / SUPPLY_BLOCK_STEPS
     lines = [
         *table_head("twin (best of 3; 2 ms steps)", "previous / floor"),
-        table_row(f"closed loop, 30 s circle, {frame}, {CIRCLE_HZ:g} Hz, run()", f"{closed:.0f}x", "", "100x real time"),
+        table_row(f"closed loop, 30 s circle, {frame}, {CIRCLE_HZ:g} Hz, run()",
+                  f"{closed:.0f}x", "", "100x real time"),
         table_row("  streamed to the web viewer (--view --speed max, no browser)", f"{viewed:.0f}x",
                   f"{closed:.0f}x without, same run", ""),
         table_row(f"  frame loop ({frames} frames)", _x(new_s, duration_s),
@@ -245,7 +248,8 @@ def main() -> None:
              f"{_x(step_us['advance, previous'] * 1e-6, 0.002)} previous; floor "
              f"{_x(step_us['mj_step'] * 1e-6, 0.002)}", ""),
         table_row(f"  per step: MuJoCo (mj_step alone, {solver})", f"{step_us['mj_step']:.1f} us", "its own floor", ""),
-        table_row(f"  per step: supply (a solve / {SUPPLY_BLOCK_STEPS} steps)", f"{step_us['supply'] / SUPPLY_BLOCK_STEPS:.2f} us",
+        table_row(f"  per step: supply (a solve / {SUPPLY_BLOCK_STEPS} steps)",
+                  f"{step_us['supply'] / SUPPLY_BLOCK_STEPS:.2f} us",
              f"{step_us['supply']:.1f} us per step previous", ""),
         table_row("  per step: Python glue", f"{glue_us:.2f} us",
              f"{step_us['advance, previous'] - step_us['mj_step'] - step_us['supply']:.1f} us previous", ""),

@@ -1,1 +1,2 @@
-"""The twin against the real car: fits to measurements (``fit``), recorded runs (``runs``), overhead videos (``overhead``)."""
+"""The twin against the real car: fits to measurements (``fit``), recorded runs (``runs``),
+overhead videos (``overhead``)."""

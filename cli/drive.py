@@ -28,8 +28,8 @@ MAX_DRIVE_S = 10.0
 
 
 def _drive(args: argparse.Namespace) -> int:
-    from twin.sim.command_params import command_params
     from twin.sim.chassis_params import model_chassis
+    from twin.sim.command_params import command_params
     from twin.sim.fixed_duty_motion import SETTLE_S, measure_motion
     from twin.sim.physics import TwinPhysics
     from twin.sim.world import WorldOptions
@@ -78,6 +78,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     drive.add_argument("--duty-right", type=float, required=True, help="PWM duty of the right wheels, 0-1")
     drive.add_argument("--duration", type=float, default=3.5,
                        help=f"simulated seconds from rest (default 3.5, at most {MAX_DRIVE_S:g}); "
-                            "the car settles first (twin.sim.fixed_duty_motion.SETTLE_S, at most half of it), then is measured")
+                            "the car settles first (twin.sim.fixed_duty_motion.SETTLE_S, at most half of it), "
+                            "then is measured")
     drive.add_argument("--params", type=Path, help="params file whose [twin] table sets the car's physics")
     drive.set_defaults(handler=_drive)

@@ -22,8 +22,8 @@ from twin.sim.limits import MAX_SEED, check_seed
 def _base(args: argparse.Namespace):
     """The controller's params (``--params`` on top of its preset line, else of ``--preset``) and the twin's
     (``--params``' ``[twin]``, else the model's)."""
-    from twin.sim.command_params import command_params
     from twin.sim.chassis_params import model_chassis
+    from twin.sim.command_params import command_params
 
     choice, physics = command_params(args.params, args.preset)
     return choice.params, physics or model_chassis()
@@ -51,10 +51,10 @@ def _print_written(out: Optional[Path], what: str) -> None:
 
 def _calibrate(args: argparse.Namespace) -> int:
     from calibration.fit.calibrate import calibrate, write_params_file, write_report
-    from calibration.fit.physics_fit import UNEXPLAINED_SIGMA
     from calibration.fit.measurements import DEFAULT_MEASUREMENTS, load_measurements
-    from calibration.runs.replay_duties import bins_verdict, format_bins
+    from calibration.fit.physics_fit import UNEXPLAINED_SIGMA
     from calibration.fit.target_table import format_table
+    from calibration.runs.replay_duties import bins_verdict, format_bins
 
     check_seed(args.seed, "--seed")
     _check_can_write(args.out, "--out")

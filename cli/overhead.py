@@ -64,7 +64,8 @@ def _overhead_track(args: argparse.Namespace) -> int:
 
 def add_commands(subparsers: argparse._SubParsersAction) -> None:
     """Add ``overhead-track`` to the ``twin`` subparsers."""
-    cmd = subparsers.add_parser("overhead-track", help="floor tracks (m) of the truck and the follower from an overhead video")
+    cmd = subparsers.add_parser("overhead-track",
+                                help="floor tracks (m) of the truck and the follower from an overhead video")
     cmd.add_argument("video", type=Path, help="the run's overhead.mp4")
     cmd.add_argument("--calib", type=Path, required=True, help="the run's data/overhead/RUN.toml")
     cmd.add_argument("--out", type=Path, required=True, help="folder for overhead_track.csv and overhead_track.png")

@@ -50,7 +50,8 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--duration", type=float, help=f"simulated seconds (default: the scenario's; at most "
                                                     f"{MAX_DURATION_S:g})")
     run.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
-    run.add_argument("--save-frames", action="store_true", help="also write frames.npz (camera, mask, frame) for follower-replay")
+    run.add_argument("--save-frames", action="store_true",
+                     help="also write frames.npz (camera, mask, frame) for follower-replay")
     run.add_argument("--video", action="store_true", help="also write run.mp4 (implies --save-frames)")
     run.add_argument("--set", action="append", default=[], metavar="AXIS=VALUE",
                      help="set an axis of twin.sweep.run_axes, e.g. fault.drop_probability=0.1 or "
@@ -66,7 +67,8 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
                         help=f"overhead frames per camera frame, 1-{MAX_OVERHEAD_FACTOR} (default 1)")
     render.add_argument("--quiet", action="store_true", help="no progress bar")
     render.set_defaults(handler=_render)
-    report = subparsers.add_parser("report", help="the report's five Fig. 5 tests, invented and 2019: videos, figures, tables")
+    report = subparsers.add_parser("report",
+                                   help="the report's five Fig. 5 tests, invented and 2019: videos, figures, tables")
     report.add_argument("--out", type=Path, default=Path("out/report"), help="output folder (default out/report)")
     _add_run_options(report)
     report.set_defaults(handler=_report)
@@ -129,8 +131,8 @@ def _params_and_camera(args: argparse.Namespace):
 def _run(args: argparse.Namespace) -> int:
     from controller.loader import load
     from twin.run import RunConfig
-    from twin.viz.run_outputs import run_and_write
     from twin.scenario.catalog import get_scenario
+    from twin.viz.run_outputs import run_and_write
 
     _check_options(args)
     scenario = get_scenario(args.scenario)

@@ -126,12 +126,22 @@ def _start(text: str) -> Pose2D:
 
 
 def _replay_duties(args: argparse.Namespace) -> int:
-    from calibration.runs.replay_duties import (MIN_BIN_FRAMES, START, TOLERANCE_DPS, TOLERANCE_FRAC, bins_verdict,
-                                           format_bins, format_frame_fit, frame_fit, replay_run, run_yaw_deg,
-                                           write_replay)
+    from calibration.runs.replay_duties import (
+        MIN_BIN_FRAMES,
+        START,
+        TOLERANCE_DPS,
+        TOLERANCE_FRAC,
+        bins_verdict,
+        format_bins,
+        format_frame_fit,
+        frame_fit,
+        replay_run,
+        run_yaw_deg,
+        write_replay,
+    )
     from twin.sim.camera_config import CameraConfig
-    from twin.sim.command_params import command_params
     from twin.sim.chassis_params import model_chassis
+    from twin.sim.command_params import command_params
     from twin.sim.room import check_on_floor
 
     out = args.out or Path("out") / "replay" / Path(args.run_dir).resolve().name
@@ -242,7 +252,8 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
                                                  "else 0)")
     cmd.add_argument("--leader-path", help="leader_path.csv to move the truck along instead of rebuilding it")
     cmd.add_argument("--range-scale", type=float, help="multiply the logged range by this to place the ball "
-                                                        "(default: measured on the run's frames, calibration/runs/ball_disc.py)")
+                                                        "(default: measured on the run's frames, "
+                                                        "calibration/runs/ball_disc.py)")
     cmd.add_argument("--video", action="store_true", help="also write reenact.mp4 (real | twin | mask | logs)")
     cmd.add_argument("--seeds", type=_seed_runs, help="instead: N closed-loop runs with the filter on and N with it "
                                                       f"off (N at most {MAX_SEED_RUNS}), on the camera's own clock; "

@@ -26,7 +26,8 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
                                          "that answers but is no Ray head within about a minute")
     sweep.add_argument("--workers", type=int, help="workers (default: one per core of the cluster)")
     sweep.add_argument("--resume", action="store_true", help="skip the cells already in OUT/results.csv")
-    sweep.add_argument("--keep-runs", action="store_true", help="keep every run's folder in OUT/runs/KEY (failed ones are always kept)")
+    sweep.add_argument("--keep-runs", action="store_true",
+                       help="keep every run's folder in OUT/runs/KEY (failed ones are always kept)")
     sweep.add_argument("--group-by", help="comma-separated axes of summary.md (default: the swept ones)")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     sweep.set_defaults(handler=_sweep)
@@ -65,7 +66,8 @@ def _sweep(args: argparse.Namespace) -> int:
 
     page = write_page(sweep_page(out, spec.name), out / PAGE_NAME)
     print(f"{report.cells} cells: {report.ran} run ({report.failed} failed), {report.skipped} already done; "
-          f"{report.wall_s:.1f} s on {report.workers} workers after {report.ray_start_s:.1f} s of Ray's and the workers' start-up")
+          f"{report.wall_s:.1f} s on {report.workers} workers after {report.ray_start_s:.1f} s "
+          "of Ray's and the workers' start-up")
     print(f"wrote {out / 'results.parquet'}, {out / 'results.csv'}, " + ", ".join(str(p) for p in written[:2])
           + (f", {written[-1]}" if spec.claims else "") + f", {page}")
     return 0

@@ -25,7 +25,8 @@ with 0.1 ms to spare, and no step of the filter can overflow (Eq. 16 squares dt)
 
 
 class Follower:
-    """The car's brain, a ``controller.interface.Controller``. Feed it frames with their capture times; send its duties to the motors.
+    """The car's brain, a ``controller.interface.Controller``.
+    Feed it frames with their capture times; send its duties to the motors.
 
     With the filter on, every frame predicts and a visible ball updates; the law steers
     from the filter. Once the ball has been out of sight for longer than

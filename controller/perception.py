@@ -13,7 +13,7 @@ from typing import Optional
 
 import numpy as np
 
-from controller.params import PerceptionParams, Params
+from controller.params import Params, PerceptionParams
 
 YELLOW_SCALE = 510
 """The yellow score of Eq. 9 times this is the integer (r + g) - 2b - 2|r - g|."""

@@ -108,7 +108,8 @@ class SafeController:
         if isinstance(reply, Command):
             command = reply
         elif hasattr(reply, "duty_left") and hasattr(reply, "duty_right"):
-            command = Command(reply.duty_left, reply.duty_right, *(getattr(reply, k, None) for k in Command._fields[2:]))
+            command = Command(reply.duty_left, reply.duty_right,
+                              *(getattr(reply, k, None) for k in Command._fields[2:]))
         elif isinstance(reply, (tuple, list, np.ndarray)) and len(reply) == 2:
             command = Command(*reply)
         else:

@@ -6,7 +6,6 @@ from typing import NamedTuple
 
 from controller.params import SteeringParams
 
-
 STOP_NOT_FINITE = "not_finite"
 """Why a step commanded a stop: the law's input or arithmetic was not finite (NaN, inf)."""
 STOP_COAST_LIMIT = "coast_limit"

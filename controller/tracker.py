@@ -1,4 +1,5 @@
-"""Detection + duties -> state: the Kalman filter of Eq. 16-20 with the control vector of Eq. 5-8 (``controller.motion``).
+"""Detection + duties -> state: the Kalman filter of Eq. 16-20 with the control vector of Eq. 5-8
+(``controller.motion``).
 
 Built on filterpy's ``KalmanFilter``: its ``F``, ``B``, ``H``, ``Q``, ``R``, ``P`` and ``x``
 are the report's A, (identity for U), H, Q, R, P and x.

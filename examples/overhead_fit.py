@@ -29,7 +29,8 @@ def sightings(path: str, t0_s: float = -np.inf, t1_s: float = np.inf) -> tuple[n
 def print_scale(calib_path: str, camera: ov.FloorCamera) -> None:
     labels = ov.load_calibration(calib_path).lengths
     check = ov.check_scale(camera, labels)
-    print(f"  known lengths: {check.ratio:.3f} +- {check.ratio_sigma:.3f} of true ({', '.join(f'{r:.2f}' for r in check.ratios)}); "
+    print(f"  known lengths: {check.ratio:.3f} +- {check.ratio_sigma:.3f} of true "
+          f"({', '.join(f'{r:.2f}' for r in check.ratios)}); "
           f"height for them: {ov.height_for_lengths(camera, labels):.4f} m")
 
 

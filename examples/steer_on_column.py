@@ -1,4 +1,5 @@
-"""Proportional steering on the ball's image column: ``twin run circle --controller examples/steer_on_column.py:make``."""
+"""Proportional steering on the ball's image column:
+``twin run circle --controller examples/steer_on_column.py:make``."""
 import numpy as np
 
 from controller import Command, detect

@@ -17,9 +17,9 @@ from gpiozero.pins.mock import MockFactory, MockPWMPin
 
 from controller.car.camera import Frame, SourceEnded
 from controller.car.config import CarParams
-from controller.car.loop import Car
 from controller.car.drive import L293DDrive
 from controller.car.gpio import PI_ZERO_W_REVISION
+from controller.car.loop import Car
 from controller.car.panel import Panel
 from controller.car.safety import SafetyGuard
 from controller.follower import Follower

@@ -1,13 +1,14 @@
-"""twin/sweep/aggregate.py, twin/sweep/claim_check.py, twin/sweep/results.py, twin/run_outcomes.py: the numbers a sweep reports."""
+"""twin/sweep/aggregate.py, twin/sweep/claim_check.py, twin/sweep/results.py, twin/run_outcomes.py:
+the numbers a sweep reports."""
 import math
 
 import numpy as np
 import pyarrow as pa
 import pytest
 
+from twin.run_outcomes import BUMP_DISTANCE_M, outcomes
 from twin.sweep.aggregate import bootstrap_mean, group, newcombe, wilson, write_summary
 from twin.sweep.claim_check import check_claims, write_claims
-from twin.run_outcomes import BUMP_DISTANCE_M, outcomes
 from twin.sweep.results import ResultsStore, columns_for, reproducible
 
 
@@ -100,7 +101,8 @@ def test_claims_state_their_verdicts(tmp_path):
              "rms": (0.3 if t == "off" else 0.2) + 0.01 * s, "range": 0.7 + 0.001 * s}
             for t in ("on", "off") for s in range(10)]
     claims = {"claim": [
-        {"text": "on finds it again", "kind": "rate", "outcome": "found_again", "among": "lost_once", "tests": ["on", "off"]},
+        {"text": "on finds it again", "kind": "rate", "outcome": "found_again", "among": "lost_once",
+         "tests": ["on", "off"]},
         {"text": "on is nearer", "kind": "mean_difference", "outcome": "rms", "tests": ["off", "on"]},
         {"text": "range 0.9", "kind": "mean", "outcome": "range", "tests": ["on"], "expected": 0.9, "tolerance": 0.05},
     ]}

@@ -18,8 +18,8 @@ def test_the_benches_share_it():
     import inspect
 
     import benchmarks.calibration
-    import benchmarks.twin
     import benchmarks.sweep
+    import benchmarks.twin
 
     for bench in (benchmarks.twin, benchmarks.sweep, benchmarks.calibration):
         assert bench.table_row is table_row and "_row(" not in inspect.getsource(bench).replace("table_row(", "")

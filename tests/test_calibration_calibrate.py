@@ -7,7 +7,6 @@ from pathlib import Path
 import pytest
 
 import calibration as calibration_package
-
 from calibration.fit.calibrate import MAX_EVALUATIONS, calibrate, write_params_file, write_report
 from calibration.fit.measurements import load_measurements
 from calibration.fit.target_table import Row, format_table

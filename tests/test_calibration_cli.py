@@ -4,13 +4,13 @@ from pathlib import Path
 
 import pytest
 
-from calibration.fit.camera_fit import write_labelled
-from cli.fit import add_commands
-from calibration.fit.measurements import DEFAULT_MEASUREMENTS
 from calibration.fit.ball_renders import BallRenders
+from calibration.fit.camera_fit import write_labelled
+from calibration.fit.measurements import DEFAULT_MEASUREMENTS
+from cli.fit import add_commands
 from controller.params import load_params, preset
-from twin.sim.chassis_params import load_chassis, model_chassis
 from tests.cli_support import printed_value, run_command
+from twin.sim.chassis_params import load_chassis, model_chassis
 
 
 def _run(*argv: str) -> int:
@@ -27,10 +27,12 @@ def _section3_text() -> str:
 
 
 def test_calibrate_a_users_slower_car(tmp_path, capsys):
-    """A user's file: a slower car (its spins slower too) that needs less theta_0; the twin and the controller follow."""
+    """A user's file: a slower car (its spins slower too) that needs less theta_0;
+    the twin and the controller follow."""
     text = _section3_text()
     for old, new in (("speed_mps = 0.52", "speed_mps = 0.47"), ("speed_mps = 0.31", "speed_mps = 0.28"),
-                     ("yaw_rate_dps = 130.0", "yaw_rate_dps = 118.0"), ("yaw_rate_dps = -134.0", "yaw_rate_dps = -121.0"),
+                     ("yaw_rate_dps = 130.0", "yaw_rate_dps = 118.0"),
+                     ("yaw_rate_dps = -134.0", "yaw_rate_dps = -121.0"),
                      ("theta0_deg = 15.0", "theta0_deg = 5.0")):
         text = text.replace(old, new)
     measured = tmp_path / "my_car.toml"
@@ -41,7 +43,8 @@ def test_calibrate_a_users_slower_car(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "| speed at duty 1 | 0.47 m/s |" in printed and f"wrote {out}" in printed
     table = {row["measurement"]: row for row in json.loads(report.read_text())["table"]}
-    for name in ("speed at duty 1", "speed at duty 0.6", "spin, left 0 / right 1 (CCW +)", "spin, left 1 / right 0 (CCW +)"):
+    for name in ("speed at duty 1", "speed at duty 0.6",
+                 "spin, left 0 / right 1 (CCW +)", "spin, left 1 / right 0 (CCW +)"):
         assert table[name]["within"], name
     assert abs(table["theta_0 that drives straight, Eq. 21"]["twin"] - 5.0) < 5.0
     params, physics = load_params(out), load_chassis(out)
@@ -66,7 +69,8 @@ def test_a_car_that_slips_more_is_explained_and_fitted_with_less_grip(tmp_path, 
                 "--quiet") == 0
     assert "tyre_friction (now" not in capsys.readouterr().out
     table = {row["measurement"]: row for row in json.loads(report.read_text())["table"]}
-    for name in ("speed at duty 1", "speed at duty 0.6", "spin, left 0 / right 1 (CCW +)", "spin, left 1 / right 0 (CCW +)"):
+    for name in ("speed at duty 1", "speed at duty 0.6",
+                 "spin, left 0 / right 1 (CCW +)", "spin, left 1 / right 0 (CCW +)"):
         assert table[name]["within"], name
 
 
@@ -107,7 +111,8 @@ def test_camera_fit_from_a_folder_writes_the_constants(tmp_path, capsys):
     assert _run("camera-fit", str(folder), "--out", str(out)) == 0
     printed = capsys.readouterr().out
     params = load_params(out)
-    assert printed_value(printed, "alpha_x_deg_per_pct =") == pytest.approx(params.perception.alpha_x_deg_per_pct, abs=1e-5)
+    assert printed_value(printed, "alpha_x_deg_per_pct =") == pytest.approx(params.perception.alpha_x_deg_per_pct,
+                                                                            abs=1e-5)
     assert params.perception.alpha_x_deg_per_pct == pytest.approx(0.495, abs=0.015)
     assert params.perception.beta0_deg == pytest.approx(-29.2, abs=0.75)
     assert load_chassis(out) == model_chassis()
@@ -122,7 +127,8 @@ def test_motion_fit_from_logged_runs(tmp_path, capsys):
     assert _run("motion-fit", str(tmp_path / "circle" / "telemetry.csv"), "--out", str(out)) == 0
     printed = capsys.readouterr().out
     params = load_params(out)
-    assert printed_value(printed, "speed_full_mps    (s_R)     =") == pytest.approx(params.motion.speed_full_mps, abs=1e-4)
+    assert printed_value(printed, "speed_full_mps    (s_R)     =") == pytest.approx(params.motion.speed_full_mps,
+                                                                                    abs=1e-4)
     assert "frames above the dead band" in printed
     with pytest.raises(ValueError, match="missing.csv: no such telemetry file"):
         _run("motion-fit", str(tmp_path / "missing.csv"))

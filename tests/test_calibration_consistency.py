@@ -4,8 +4,12 @@ import math
 
 import pytest
 
-from calibration.fit.consistency import (speed_decay_ceiling, speed_decay_conflict, yellow_area_at_1m_pct,
-                                     yellow_area_conflict)
+from calibration.fit.consistency import (
+    speed_decay_ceiling,
+    speed_decay_conflict,
+    yellow_area_at_1m_pct,
+    yellow_area_conflict,
+)
 from calibration.fit.measurements import Straight, load_measurements
 from calibration.fit.section3_runs import TwinFloor
 from twin.sim.chassis_params import model_chassis

@@ -36,7 +36,8 @@ def test_domain_gap_statistics_of_frames_worked_by_hand():
     assert stats.disc_range_ratio == pytest.approx(disc_m / 0.7)
     assert stats.odometry_ncc == pytest.approx(1.0) and stats.odometry_confident_pct == 100.0
     text = table([stats])
-    assert "| ball median RGB (mask) | 255 255 0 |" in text and "| ball green vs frame mean, slope | - |" in text and "| peak score p_p, 0.3-0.55 m | - |" in text
+    assert ("| ball median RGB (mask) | 255 255 0 |" in text and "| ball green vs frame mean, slope | - |" in text
+            and "| peak score p_p, 0.3-0.55 m | - |" in text)
 
 
 def test_domain_gap_refuses_a_bad_run_folder_in_one_line(tmp_path, capsys):
@@ -47,7 +48,8 @@ def test_domain_gap_refuses_a_bad_run_folder_in_one_line(tmp_path, capsys):
     assert main([str(tmp_path / "run")]) == 2
     lines = capsys.readouterr().err.splitlines()
     assert lines == [f"domain_gap: {tmp_path / 'nowhere'}: no such run folder",
-                     f"domain_gap: {tmp_path / 'run'}: no telemetry.csv (a run folder holds frames.npz and telemetry.csv)"]
+                     f"domain_gap: {tmp_path / 'run'}: no telemetry.csv "
+                     "(a run folder holds frames.npz and telemetry.csv)"]
 
 
 def test_domain_gap_of_a_recorded_run_is_the_cars_ball(real_runs):

@@ -7,8 +7,8 @@ import pytest
 
 from calibration.fit.camera_fit import BallSighting, fit_camera, fit_camera_folder
 from calibration.fit.motion_fit import fit_motion, motion_rows
-from controller.params import MotionParams, TrackerParams, preset
 from controller.motion import control_vector, rates
+from controller.params import MotionParams, TrackerParams, preset
 from controller.tracker import Tracker
 
 

@@ -5,9 +5,9 @@ import cv2
 import numpy as np
 import pytest
 
-from cli.drive import DRIVE_STARTS
 from calibration.runs.odometry import CameraGeometry, OdometryConfig, estimate_yaw
 from calibration.runs.replay_duties import drive_logged_duties
+from cli.drive import DRIVE_STARTS
 from controller.params import PerceptionParams
 from twin.sim.camera_config import CameraConfig
 from twin.sim.fixed_duty_motion import ORIGIN

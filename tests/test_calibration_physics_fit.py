@@ -7,9 +7,9 @@ import pytest
 
 import calibration
 from calibration.fit.measurements import Run, Straight, StraightCorrection, load_measurements
-from calibration.fit.section3_runs import TwinFloor, straight_theta0_deg
 from calibration.fit.physics_fit import FITTED, fit_physics, observe, start_duty_of, with_dead_band
 from calibration.fit.run_fit import load_series, series_bins, window_confidence
+from calibration.fit.section3_runs import TwinFloor, straight_theta0_deg
 from controller.params import preset
 from twin.sim.chassis_params import load_chassis, model_chassis
 

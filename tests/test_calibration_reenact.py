@@ -11,8 +11,8 @@ from calibration.runs.reenact import obscured_spans, reenact
 from cli import main
 from controller.params import preset
 from twin.run import RunConfig
-from twin.viz.run_outputs import run_and_write
 from twin.scenario.catalog import get_scenario
+from twin.viz.run_outputs import run_and_write
 
 
 def test_only_a_ball_lost_inside_the_image_was_hidden():
@@ -52,7 +52,8 @@ def test_a_twin_run_re_enacted_is_itself_byte_for_byte(tmp_path):
     run_and_write(config, tmp_path / "run", plot=False)
     reenactment, compared = reenact(tmp_path / "run", tmp_path / "re")
     assert reenactment.path_source == "truth"
-    assert (tmp_path / "re" / "twin" / "telemetry.csv").read_bytes() == (tmp_path / "run" / "telemetry.csv").read_bytes()
+    assert ((tmp_path / "re" / "twin" / "telemetry.csv").read_bytes()
+            == (tmp_path / "run" / "telemetry.csv").read_bytes())
     summary = json.loads((tmp_path / "re" / "reenact.json").read_text())
     assert summary["visibility_agreement"] == 1.0 and summary["rms_range_m"] == 0.0 and summary["rms_duty_left"] == 0.0
     assert len(summary["real_blind_spans"]) >= 1 and summary["real_blind_spans"] == summary["twin_blind_spans"]
@@ -74,7 +75,8 @@ def test_the_2019_left_turn_re_enacted_from_its_log(real_runs, tmp_path, capsys)
     assert summary["visibility_agreement"] >= 0.95
     assert summary["rms_range_m"] <= 0.10
     assert len(summary["twin_blind_spans"]) == 1  # and finds it again
-    assert abs(summary["first_blind_start_difference_s"]) <= 0.5 and abs(summary["first_blind_length_difference_s"]) <= 0.5
+    assert (abs(summary["first_blind_start_difference_s"]) <= 0.5
+            and abs(summary["first_blind_length_difference_s"]) <= 0.5)
     assert summary["rms_duty_left"] <= 0.15 and summary["rms_duty_right"] <= 0.15
     assert abs(summary["twin_final_range_m"] - summary["real_final_range_m"]) < 0.1
     path = (out / "leader_path.csv").read_text().splitlines()
@@ -93,8 +95,10 @@ def test_the_range_scale_given_places_the_ball_at_that_multiple_of_the_logged_ra
     ahead = ball_ahead_m()
     def ball_range(path):  # the smoothed ball's distance from the camera at the first sighting
         x, y, yaw = path.x_m[first], path.y_m[first], np.radians(path.yaw_deg[first])
-        return np.hypot(x + ahead * np.cos(yaw) - drive.camera_x_m[first], y + ahead * np.sin(yaw) - drive.camera_y_m[first])
-    assert ball_range(scaled.scenario.leader_path) / ball_range(as_logged.scenario.leader_path) == pytest.approx(1.2, rel=0.03)
+        return np.hypot(x + ahead * np.cos(yaw) - drive.camera_x_m[first],
+                        y + ahead * np.sin(yaw) - drive.camera_y_m[first])
+    assert (ball_range(scaled.scenario.leader_path) / ball_range(as_logged.scenario.leader_path)
+            == pytest.approx(1.2, rel=0.03))
     with pytest.raises(ValueError, match="range scale: must be in"):
         prepare(ltk, range_scale_given=0.0)
     with pytest.raises(ValueError, match="only a truck path rebuilt from the log"):
@@ -147,6 +151,7 @@ def test_claims_over_seeds_through_the_command(real_runs, tmp_path, capsys):
 
 def test_a_run_without_frames_places_the_ball_at_the_logged_range(real_runs, tmp_path):
     import shutil
+
     from calibration.runs.reenact import prepare
     shutil.copy(real_runs / "sporadicObscurationNoKalman" / "telemetry.csv", tmp_path / "telemetry.csv")
     reenactment, _ = prepare(tmp_path)

@@ -8,9 +8,9 @@ import pytest
 
 import calibration
 from calibration.runs.replay_duties import BIN_COLUMNS, FRAME_COLUMNS, START, drive_logged_duties, replay_run
+from cli import main
 from controller.telemetry import read_telemetry
 from twin.sim.camera_config import CameraConfig
-from cli import main
 from twin.sim.chassis_params import load_chassis
 
 SECTION3 = Path(calibration.__file__).parent / "fit" / "twin_section3.toml"

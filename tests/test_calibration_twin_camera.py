@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from calibration.fit.camera_fit import fit_camera_folder, fit_labelled, read_labels, write_labelled
 from calibration.fit.ball_renders import ANGLES_DEG, RANGES_M, BallRenders
+from calibration.fit.camera_fit import fit_camera_folder, fit_labelled, read_labels, write_labelled
 from controller.params import preset
 
 PERCEPTION = preset("paper").perception
@@ -64,7 +64,8 @@ def test_camera_fit_reads_the_frames_a_run_recorded(frames, tmp_path):
 def test_the_twins_range_constant_is_the_reports_whatever_the_sensor_noise(seed):
     with BallRenders("yellow", seed) as renders:
         fit = fit_labelled(renders.labelled(), PERCEPTION)
-    assert fit.range_const_m == pytest.approx(0.59, rel=0.10)  # the calibration's target (table.RANGE_CONST_REL), at every seed
+    # the calibration's target (table.RANGE_CONST_REL), at every seed
+    assert fit.range_const_m == pytest.approx(0.59, rel=0.10)
 
 
 def _areas(frames):

@@ -5,8 +5,16 @@ import time
 import numpy as np
 import pytest
 
-from controller.car.camera import (PiCamera, RecordedRunSource, SourceEnded, UsbCamera, fit_frame,
-                                   full_fov_mode, is_recorded_run, open_source)
+from controller.car.camera import (
+    PiCamera,
+    RecordedRunSource,
+    SourceEnded,
+    UsbCamera,
+    fit_frame,
+    full_fov_mode,
+    is_recorded_run,
+    open_source,
+)
 from controller.car.config import CarParams
 from controller.car.deps import MissingDependency
 from controller.runlog import load_run

@@ -117,7 +117,8 @@ def test_the_devices_take_their_defaults_from_car_params_only():
 
     car = CarParams()
     for device in (L293DDrive, Panel):
-        defaults = {name: p.default for name, p in inspect.signature(device).parameters.items() if name != "pin_factory"}
+        defaults = {name: p.default for name, p in inspect.signature(device).parameters.items()
+                    if name != "pin_factory"}
         assert defaults == options_for(device, car) and len(defaults) >= 7
     for camera in (PiCamera, UsbCamera):
         parameters = inspect.signature(camera).parameters

@@ -8,8 +8,8 @@ import sys
 
 import pytest
 
-from controller.car.config import CarParams, load_config
 from cli.car import build_parser
+from controller.car.config import CarParams, load_config
 from controller.params import preset
 from tests.conftest import REPO
 

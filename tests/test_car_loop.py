@@ -6,9 +6,9 @@ import time
 import numpy as np
 import pytest
 
+from controller.params import preset
 from controller.replay import replay
 from controller.runlog import load_run
-from controller.params import preset
 from controller.telemetry import read_telemetry
 from tests.car_support import TEST_CAR, Board, ScriptedCamera, make_car
 

@@ -1,4 +1,5 @@
-"""cli/car.py and controller/car/launch.py: the follower-car command, dry runs against controller.replay, signals, crashes."""
+"""cli/car.py and controller/car/launch.py:
+the follower-car command, dry runs against controller.replay, signals, crashes."""
 import logging
 import signal
 import subprocess

@@ -8,7 +8,8 @@ import pytest
 
 from tests.conftest import REPO
 
-HEAVY = ("mujoco", "dm_control", "cv2", "matplotlib", "scipy", "calibration.fit.calibrate", "twin.sim.physics", "twin.sim.world")
+HEAVY = ("mujoco", "dm_control", "cv2", "matplotlib", "scipy", "calibration.fit.calibrate",
+         "twin.sim.physics", "twin.sim.world")
 """What `twin --help` and `twin list` must not import: MuJoCo, dm_control and the slow libraries."""
 
 CHECK = """
@@ -51,7 +52,8 @@ def test_a_bad_mujoco_gl_does_not_break_help_and_is_one_line_for_a_run(tmp_path,
         run = subprocess.run([sys.executable, "-m", "cli", *argv], cwd=REPO, capture_output=True, text=True,
                              timeout=120, env=env)
         assert run.returncode == 2, run.stderr
-        assert run.stderr.startswith("twin: MuJoCo cannot load its OpenGL backend") and len(run.stderr.splitlines()) == 1
+        assert (run.stderr.startswith("twin: MuJoCo cannot load its OpenGL backend")
+                and len(run.stderr.splitlines()) == 1)
     assert not any(tmp_path.iterdir())
 
 

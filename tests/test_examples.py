@@ -1,4 +1,5 @@
-"""examples/: each controller unchanged in twin run, a sweep, twin reenact and follower-car run --dry-run; its failures."""
+"""examples/: each controller unchanged in twin run, a sweep, twin reenact and follower-car run --dry-run;
+its failures."""
 import hashlib
 import json
 import logging
@@ -67,7 +68,8 @@ BROKEN = {"nan": "        return (0.5, 0.5) if t_s < 1.0 else (float('nan'), 0.5
 
 def _broken(tmp_path, kind: str) -> str:
     path = tmp_path / f"{kind}.py"
-    path.write_text("class Mine:\n    def step(self, frame, t_s):\n" + BROKEN[kind] + "\n\ndef make():\n    return Mine()\n")
+    path.write_text("class Mine:\n    def step(self, frame, t_s):\n" + BROKEN[kind]
+                    + "\n\ndef make():\n    return Mine()\n")
     return f"{path}:make"
 
 

@@ -4,12 +4,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from twin.sweep.run_axes import apply_axes
-from twin.sim.camera_config import CameraConfig
-from twin.scenario.faults import FAULT_COLUMNS, FaultConfig
-from twin.viz.plots import range_angle_figure
 from twin.run import TRUTH_COLUMNS, RunConfig, run
 from twin.scenario.catalog import get_scenario
+from twin.scenario.faults import FAULT_COLUMNS, FaultConfig
+from twin.sim.camera_config import CameraConfig
+from twin.sweep.run_axes import apply_axes
+from twin.viz.plots import range_angle_figure
 
 STEADY = CameraConfig(jitter_s=0.0)  # frames every 0.1 s exactly
 
@@ -39,7 +39,8 @@ def test_a_camera_stall_delivers_no_frame_in_its_span_and_counts_them():
 
 
 def test_a_scenario_can_carry_its_faults_and_a_run_s_own_take_their_place():
-    stalled = dataclasses.replace(get_scenario("straight"), faults=FaultConfig(stall_start_s=1.05, stall_duration_s=0.4))
+    stalled = dataclasses.replace(get_scenario("straight"),
+                                  faults=FaultConfig(stall_start_s=1.05, stall_duration_s=0.4))
     cols = run(RunConfig(stalled, camera=STEADY, duration_s=3.05)).columns
     assert len(cols["t_s"]) == 26 and cols["fault_dropped_frames"].sum() == 4  # as the run option above
     own = run(RunConfig(stalled, camera=STEADY, duration_s=3.05, faults=FaultConfig(stall_start_s=2.05,

@@ -3,7 +3,8 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from controller.follower import Follower
@@ -95,7 +96,8 @@ DTS = st.lists(st.floats(0.0, 0.5), min_size=8, max_size=8)
 def test_random_frames_give_duties_in_unit_interval_and_no_nan(frames, dts, kalman, name, r_d, gain):
     import dataclasses
     base = preset(name)
-    params = dataclasses.replace(base, steering=dataclasses.replace(base.steering, desired_range_m=r_d, steer_gain=gain))
+    params = dataclasses.replace(base, steering=dataclasses.replace(base.steering, desired_range_m=r_d,
+                                                                    steer_gain=gain))
     f = Follower(params, kalman=kalman)
     t_s = 0.0
     for frame, dt in zip(frames, dts):
@@ -188,7 +190,8 @@ def test_numpy_and_integer_times_are_accepted():
 def _bounded_params():
     """A strategy of every Params within the bounds of its fields' metadata, extremes included."""
     import dataclasses
-    from controller.params import PerceptionParams, SteeringParams, MotionParams, TrackerParams, Params
+
+    from controller.params import MotionParams, Params, PerceptionParams, SteeringParams, TrackerParams
 
     def field_strategy(f):
         meta = f.metadata

@@ -31,10 +31,10 @@ import pytest
 
 from controller.params import preset
 from controller.telemetry import parse_telemetry
-from twin.sweep.run_axes import apply_axes
 from twin.run import RunConfig, run
-from twin.sim.chassis_params import model_chassis
 from twin.scenario.catalog import get_scenario
+from twin.sim.chassis_params import model_chassis
+from twin.sweep.run_axes import apply_axes
 
 GOLDEN_DIR = Path(__file__).with_name("data") / "golden"
 GOLDEN_RUNS = (("circle", 0), ("circle", 1), ("straight", 0), ("straight", 1), ("left-turn", 0))

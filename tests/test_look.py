@@ -1,14 +1,15 @@
-"""twin/scenario/room_look.py: the room's light and the ball's colour, written into the compiled model and seen by the camera."""
+"""twin/scenario/room_look.py: the room's light and the ball's colour,
+written into the compiled model and seen by the camera."""
 import colorsys
 
 import mujoco
 import numpy as np
 import pytest
 
-from twin.sim.onboard_camera import CameraConfig, OnboardCamera
-from twin.scenario.room_look import LookConfig, apply_look
-from twin.sim.physics import TwinPhysics
 from twin.scenario.catalog import get_scenario
+from twin.scenario.room_look import LookConfig, apply_look
+from twin.sim.onboard_camera import CameraConfig, OnboardCamera
+from twin.sim.physics import TwinPhysics
 
 
 @pytest.fixture()
@@ -42,7 +43,8 @@ def test_ball_hue_turns_and_brightness_scales_its_value(physics):
     apply_look(model, LookConfig(ball_hue_shift_deg=30.0, ball_brightness=0.5))
     h0, s0, v0 = colorsys.rgb_to_hsv(*rgba[:3])
     h1, s1, v1 = colorsys.rgb_to_hsv(*model.mat_rgba[_ball(model), :3])
-    assert (h1 - h0) % 1.0 == pytest.approx(30 / 360, abs=1e-5) and v1 == pytest.approx(v0 / 2) and s1 == pytest.approx(s0)
+    assert ((h1 - h0) % 1.0 == pytest.approx(30 / 360, abs=1e-5) and v1 == pytest.approx(v0 / 2)
+            and s1 == pytest.approx(s0))
 
 
 def test_half_the_light_renders_the_room_half_as_bright_before_the_exposure(physics):

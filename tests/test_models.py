@@ -7,12 +7,12 @@ import pytest
 
 from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
 from models import MODELS_DIR
-from twin.sim.camera_config import CameraConfig
 from twin.scenario.catalog import SCENARIOS, get_scenario
 from twin.scenario.scenario_types import START_RANGE_M
+from twin.sim.camera_config import CameraConfig
 from twin.sim.chassis_params import model_chassis
-from twin.sim.world import WorldOptions, build_world
 from twin.sim.physics import TwinPhysics
+from twin.sim.world import WorldOptions, build_world
 
 MODEL_FILES = ["follower/follower.xml", "leader/truck.xml", "arena/room.xml", "scene.xml"]
 
@@ -143,7 +143,8 @@ def test_scene_xml_names_what_the_twin_composes():
     for kind, count in ((obj.mjOBJ_ACTUATOR, "nu"), (obj.mjOBJ_CAMERA, "ncam"), (obj.mjOBJ_SENSOR, "nsensor"),
                         (obj.mjOBJ_SITE, "nsite"), (obj.mjOBJ_GEOM, "ngeom"), (obj.mjOBJ_LIGHT, "nlight")):
         both_balls = {"truck/ball_green"}  # scene.xml shows both fiducials; the twin keeps the one in use
-        assert _names(scene, kind, getattr(scene, count)) - both_balls == _names(composed, kind, getattr(composed, count))
+        assert _names(scene, kind, getattr(scene, count)) - both_balls == _names(composed, kind,
+                                                                                 getattr(composed, count))
     assert scene.opt.cone == composed.opt.cone and scene.opt.timestep == composed.opt.timestep
 
 

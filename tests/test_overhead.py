@@ -1,4 +1,5 @@
-"""calibration/overhead/tracks.py: the floor camera's round trip, the ball-based fit, the circle fit, the motion start."""
+"""calibration/overhead/tracks.py: the floor camera's round trip, the ball-based fit,
+the circle fit, the motion start."""
 from __future__ import annotations
 
 import dataclasses
@@ -193,7 +194,8 @@ def test_the_balls_height_over_the_trucks_hubs_is_recovered_and_places_its_track
     on_the_model = ov.floor_tracks(pixels, camera)[0, 1:3]
     # on the model's 16.5 cm plane the ray runs on past the ball, 0.05 m lower: by 0.05 / (0.92 - 0.215) of its
     # run from the camera's foot
-    assert np.hypot(*on_the_model) - np.hypot(0.3, 2.2) == pytest.approx(0.05 / (0.92 - 0.215) * np.hypot(0.3, 2.2), rel=0.01)
+    assert np.hypot(*on_the_model) - np.hypot(0.3, 2.2) == pytest.approx(0.05 / (0.92 - 0.215) * np.hypot(0.3, 2.2),
+                                                                         rel=0.01)
 
 
 @pytest.mark.parametrize("run, height_cm", [("leftTurnKalman", 21.0), ("sporadicObscurationNoKalman", 22.7),

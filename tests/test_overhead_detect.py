@@ -1,4 +1,5 @@
-"""calibration/overhead/detection.py on crops of the 2019 overhead videos (96 x 96 px, centres and sizes checked by eye)."""
+"""calibration/overhead/detection.py on crops of the 2019 overhead videos
+(96 x 96 px, centres and sizes checked by eye)."""
 from __future__ import annotations
 
 from pathlib import Path

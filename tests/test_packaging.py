@@ -13,7 +13,8 @@ def test_wheel_holds_every_model_and_data_file(tmp_path):
     names = set(zipfile.ZipFile(wheel).namelist())
     expected = {p.relative_to(REPO).as_posix() for p in (REPO / "models").rglob("*") if p.suffix in (".xml", ".md")}
     expected.add("calibration/fit/measurements_2019.toml")
-    expected |= {p.relative_to(REPO).as_posix() for p in (REPO / "twin" / "scenario" / "scenario_data").iterdir()}  # the 2019 scenarios
+    expected |= {p.relative_to(REPO).as_posix()
+                 for p in (REPO / "twin" / "scenario" / "scenario_data").iterdir()}  # the 2019 scenarios
     assert "twin/scenario/scenario_data/left-turn-2019.leader_path.csv" in expected
     assert any(name.endswith(".xml") for name in expected)
     assert expected <= names, sorted(expected - names)

@@ -4,21 +4,34 @@ import math
 import re
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from controller.params import (
-    PRESETS, MotionParams, Params, PerceptionParams, SteeringParams, TrackerParams, dumps_params,
-    load_params, params_from_dict, preset, save_params,
+    PRESETS,
+    MotionParams,
+    Params,
+    PerceptionParams,
+    SteeringParams,
+    TrackerParams,
+    dumps_params,
+    load_params,
+    params_from_dict,
+    preset,
+    save_params,
 )
 
 
 def test_paper_preset_holds_the_reports_numbers():
     p = preset("paper")
     assert (p.perception.p_min_yellow, p.perception.p_min_green, p.perception.alpha_rel) == (0.2, 0.98, 0.8)
-    assert (p.perception.alpha_x_deg_per_pct, p.perception.beta0_deg, p.perception.range_const_m) == (0.495, -29.2, 0.59)
+    assert (p.perception.alpha_x_deg_per_pct, p.perception.beta0_deg,
+            p.perception.range_const_m) == (0.495, -29.2, 0.59)
     assert p.perception.range_sigma_frac == 0.2
-    assert p.tracker.q_diag == (3e-4, 0.1, 1e-3, 0.05) and p.tracker.x0 == (1, 0, 0, 0) and p.tracker.p0_diag == (0, 0, 0, 0)
-    assert (p.motion.speed_full_mps, p.motion.speed_decay, p.motion.yaw_rate_full_dps, p.motion.dead_band_duty) == (0.52, 5, 132, 0.6)
+    assert (p.tracker.q_diag == (3e-4, 0.1, 1e-3, 0.05) and p.tracker.x0 == (1, 0, 0, 0)
+            and p.tracker.p0_diag == (0, 0, 0, 0))
+    assert (p.motion.speed_full_mps, p.motion.speed_decay,
+            p.motion.yaw_rate_full_dps, p.motion.dead_band_duty) == (0.52, 5, 132, 0.6)
     s = p.steering
     assert (s.steer_gain, s.theta0_deg, s.throttle_gain_per_m, s.desired_range_m,
             s.angle_throttle_gain_per_deg, s.inner_scale) == (12, 15, 3, 0.45, 0.02, 1)
@@ -29,7 +42,8 @@ def test_paper_preset_holds_the_reports_numbers():
 def test_flown_preset_sigma_is_half_the_range_spread_of_a_20pct_area_error():
     p = preset("flown2019").perception
     area_pct = 0.5
-    r = lambda a: p.range_const_m / math.sqrt(a)
+    def r(a):
+        return p.range_const_m / math.sqrt(a)
     expected = (r(0.8 * area_pct) - r(1.2 * area_pct)) / 2
     assert p.range_sigma_frac * r(area_pct) == pytest.approx(expected, rel=1e-12)
 

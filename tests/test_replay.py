@@ -154,8 +154,8 @@ def test_20000_frames_replay_in_under_200_mb(long_run, from_log):
 # ---------------------------------------------------------------- which params
 
 def test_replay_uses_the_runs_own_params_and_says_so(real_runs, tmp_path, capsys):
-    from controller.params import save_params
     from cli.replay import main
+    from controller.params import save_params
 
     run = tmp_path / "run"
     shutil.copytree(real_runs / "leftTurnKalman", run)

@@ -1,4 +1,5 @@
-"""twin/sweep/ray_sweep.py on Ray: a local 2-worker sweep with a dead worker, its runs equal to `twin run`'s; kill -9 and
+"""twin/sweep/ray_sweep.py on Ray: a local 2-worker sweep with a dead worker,
+its runs equal to `twin run`'s; kill -9 and
 --resume on a cluster of a head on 127.0.0.1."""
 import csv
 import json

@@ -3,9 +3,9 @@ import json
 
 import pytest
 
-from twin.sweep.run_axes import parse_setting, run_config
 from cli import main
 from twin.sim.chassis_params import model_chassis
+from twin.sweep.run_axes import parse_setting, run_config
 from twin.sweep.spec import build_spec
 
 TEST = [{"name": "a", "scenario": "straight"}]
@@ -21,7 +21,8 @@ def test_cells_are_tests_times_grid_times_samples_times_seeds():
     latencies = {c.axes["camera.latency_s"] for c in spec.cells}
     assert len(latencies) == 2 and all(0.05 <= v <= 0.2 for v in latencies)
     again = build_spec({"seeds": 3, "test": TEST, "grid": {"camera": {"rate_hz": [8.0, 12.0]}}})
-    assert again.cells[0].key == build_spec({"seeds": 1, "test": TEST, "grid": {"camera": {"rate_hz": [8.0]}}}).cells[0].key
+    assert again.cells[0].key == build_spec({"seeds": 1, "test": TEST,
+                                             "grid": {"camera": {"rate_hz": [8.0]}}}).cells[0].key
 
 
 def test_randomisation_is_drawn_per_seed_the_same_for_every_test():
@@ -129,3 +130,14 @@ def test_the_shipped_fig5_spec_has_five_tests_of_50_seeds_and_three_claims():
 def test_a_cell_s_run_records_its_preset_as_twin_run_does():
     config = run_config({"scenario": "straight", "preset": "flown2019", "kalman": False, "seed": 2, "duration_s": 1.0})
     assert config.preset_name == "flown2019" and not config.params.tracker.enabled and config.seed == 2
+
+
+def test_an_edited_controller_file_makes_new_cells_so_resume_never_mixes_two_versions(tmp_path):
+    path = tmp_path / "mine.py"
+    path.write_text("def make():\n    return lambda frame, t_s: (0.5, 0.5)\n")
+    data = {"seeds": 2, "test": [{"name": "a", "scenario": "straight", "controller": f"{path}:make"}]}
+    before = [cell.key for cell in build_spec(data).cells]
+    assert before == [cell.key for cell in build_spec(data).cells]  # the same file: the same cells
+    path.write_text("def make():\n    return lambda frame, t_s: (0.6, 0.6)\n")
+    after = [cell.key for cell in build_spec(data).cells]
+    assert not set(before) & set(after)

@@ -5,7 +5,12 @@ import pytest
 
 from controller.follower import Follower
 from controller.telemetry import (
-    COLUMN_DTYPES, COLUMNS, TelemetryWriter, parse_telemetry, read_telemetry, records_to_columns,
+    COLUMN_DTYPES,
+    COLUMNS,
+    TelemetryWriter,
+    parse_telemetry,
+    read_telemetry,
+    records_to_columns,
 )
 
 
@@ -32,7 +37,7 @@ def test_round_trip_is_exact(tmp_path):
     for name in COLUMNS:
         assert cols[name].dtype == expected[name].dtype == COLUMN_DTYPES[name]
         assert np.array_equal(cols[name], expected[name]), name
-    assert COLUMN_DTYPES["frame"] == np.int64 and COLUMN_DTYPES["stop_reason"] == object
+    assert COLUMN_DTYPES["frame"] == np.int64 and COLUMN_DTYPES["stop_reason"] == np.dtype(object)
     assert np.array_equal(cols["frame"], np.arange(len(records)))
     for name in COLUMNS:  # every value comes back bit for bit
         assert [getattr(r, name) for r in records] == list(cols[name]), name

@@ -98,9 +98,9 @@ def test_the_car_reads_its_own_table_and_the_controller_leaves_it(tmp_path):
 
 
 def test_every_command_refuses_a_bad_car_table_as_follower_car_does(real_runs, tmp_path, capfd, caplog):
+    from cli import main as twin_main
     from cli.car import main as car_main
     from cli.replay import main as replay_main
-    from cli import main as twin_main
     path = tmp_path / "car.toml"
     path.write_text("[car]\nwatchdog_s = -1\n")
     assert twin_main(["run", "straight", "--params", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
@@ -121,6 +121,7 @@ def test_reading_a_params_file_does_not_load_the_car(tmp_path):
     path.write_text('preset = "flown2019"\n[car]\nwatchdog_s = 0.3\n[twin]\ntyre_friction = 0.8\n')
     code = ("import sys; from controller.params import load_params; "
             f"p = load_params({str(path)!r}); "
-            "assert p.steering.steer_gain == 7.0; print(sorted(m for m in sys.modules if m.startswith('controller.car')))")
+            "assert p.steering.steer_gain == 7.0; "
+            "print(sorted(m for m in sys.modules if m.startswith('controller.car')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"

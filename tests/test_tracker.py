@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from controller.params import MotionParams, TrackerParams
 from controller.motion import control_vector
+from controller.params import MotionParams, TrackerParams
 from controller.tracker import Tracker, transition, wrap_deg
 
 MOTION = MotionParams()

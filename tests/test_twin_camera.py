@@ -1,4 +1,5 @@
-"""twin/sim/onboard_camera.py: frame timing, the 50 degree view of Eq. 13, exposure, and frames like the recorded ones."""
+"""twin/sim/onboard_camera.py: frame timing, the 50 degree view of Eq. 13,
+exposure, and frames like the recorded ones."""
 import math
 import os
 import re
@@ -150,7 +151,8 @@ def test_in_the_recorded_runs_light_the_window_leaves_the_ball_as_it_was(physics
 
 
 def _sunny_day(physics: TwinPhysics, light_level: float) -> None:
-    """Scale the lights of ``physics``'s own model by ``light_level`` (``twin.scenario.room_look``): the sun comes out."""
+    """Scale the lights of ``physics``'s own model by ``light_level`` (``twin.scenario.room_look``):
+    the sun comes out."""
     from twin.scenario.room_look import LookConfig, apply_look
     apply_look(physics.model.ptr, LookConfig(light_level=light_level))
 
@@ -262,10 +264,10 @@ def test_a_logged_clock_gives_the_logged_times_then_none():
 def test_renderers_of_a_model_no_later_run_shares_are_closed_not_pooled():
     """A look's own model (``own_model``) dies with its run: its renderer must not wait in the pool, where
     no later camera can take it, holding a GL context and the model."""
-    from twin.sim import onboard_camera as camera_module
-    from twin.scenario.room_look import LookConfig
     from twin.run import RunConfig, run
     from twin.scenario.catalog import get_scenario
+    from twin.scenario.room_look import LookConfig
+    from twin.sim import onboard_camera as camera_module
 
     own = TwinPhysics.from_world(own_model=True)
     cam = OnboardCamera(own.model.ptr, CameraConfig(), np.random.default_rng(0))

@@ -5,11 +5,16 @@ import math
 import mujoco
 import pytest
 
-from controller.params import load_params
+from controller.params import load_params, preset, read_params_file
 from models import MODELS_DIR
-from controller.params import preset, read_params_file
-from twin.sim.chassis_params import (ChassisParams, chassis_from_dict, file_chassis, load_chassis, model_chassis,
-                                 params_text)
+from twin.sim.chassis_params import (
+    ChassisParams,
+    chassis_from_dict,
+    file_chassis,
+    load_chassis,
+    model_chassis,
+    params_text,
+)
 from twin.sim.physics import TwinPhysics
 from twin.sim.world import WorldOptions
 
@@ -77,11 +82,13 @@ def test_a_complete_params_file_round_trips_on_any_default_preset(tmp_path):
     ({"tyre_friction": 0.0}, r"twin\.tyre_friction: must be in \(0, 10\], got 0\.0"),
     ({"tyre_friction": 50.0}, r"twin\.tyre_friction: must be in \(0, 10\], got 50\.0"),
     ({"battery_resistance_ohm": -1.0}, r"twin\.battery_resistance_ohm: must be in \[0, 100\], got -1\.0"),
-    ({"motor_constant_left_v_s_per_rad": "strong"}, r"twin\.motor_constant_left_v_s_per_rad: expected a number, got 'strong'"),
+    ({"motor_constant_left_v_s_per_rad": "strong"},
+     r"twin\.motor_constant_left_v_s_per_rad: expected a number, got 'strong'"),
     ({"gear_stribeck_radps": float("inf")}, r"twin\.gear_stribeck_radps: must be finite, got inf"),
     ({"pwm_on_enable": 1}, r"twin\.pwm_on_enable: expected true or false"),
     ({"bridge_drop_v": 9.5}, r"twin\.bridge_drop_v: must be below battery_emf_v"),
-    ({"gear_static_friction_nm": 0.001, "gear_coulomb_friction_nm": 0.002}, r"twin\.gear_static_friction_nm: must be >="),
+    ({"gear_static_friction_nm": 0.001, "gear_coulomb_friction_nm": 0.002},
+     r"twin\.gear_static_friction_nm: must be >="),
     ({"wheel_count": 4}, r"twin\.wheel_count: unknown key"),
     ({"front_axle_toe_deg": 12.0}, r"twin\.front_axle_toe_deg: must be in \[-10, 10\], got 12\.0"),
     ({"front_axle_toe_deg": float("nan")}, r"twin\.front_axle_toe_deg: must be finite, got nan"),

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from calibration.fit.measurements import DEFAULT_MEASUREMENTS
+from cli import EXIT_USAGE, main
 from controller import Follower, preset
 from controller.telemetry import TelemetryWriter, read_telemetry
-from cli import EXIT_USAGE, main
 
 BROKEN_LINE = 6
 """The telemetry line (header = 1) the edits break."""
@@ -92,7 +92,8 @@ def test_motion_fit_refuses_a_broken_log(follower_log, tmp_path, capfd, edit, ph
 def test_motion_fit_refuses_a_log_that_is_not_utf8(follower_log, tmp_path, capfd):
     bad = tmp_path / "telemetry.csv"
     bad.write_bytes(follower_log.read_bytes().replace(b"t_s", b"t_\xe9s", 1))
-    assert _one_error_line(capfd, ["motion-fit", str(bad)]) == f"twin: {bad}: not UTF-8 text (invalid continuation byte at byte 2), expected a telemetry CSV"
+    assert _one_error_line(capfd, ["motion-fit", str(bad)]) == (
+        f"twin: {bad}: not UTF-8 text (invalid continuation byte at byte 2), expected a telemetry CSV")
 
 
 def test_motion_fit_refuses_the_2019_cars_log(real_runs, capfd):

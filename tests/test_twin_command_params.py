@@ -6,8 +6,8 @@ import pytest
 
 import controller.tomlfile
 from cli import main
-from twin.sim.command_params import command_params
 from twin.sim.chassis_params import model_chassis
+from twin.sim.command_params import command_params
 
 
 @pytest.fixture

@@ -2,9 +2,9 @@
 import pytest
 
 from cli.drive import DRIVE_STARTS, add_commands
+from tests.cli_support import printed_value, run_command
 from twin.sim.fixed_duty_motion import ORIGIN, SETTLE_S, measure_motion
 from twin.sim.physics import TwinPhysics
-from tests.cli_support import printed_value, run_command
 
 
 def _run(*argv: str) -> int:

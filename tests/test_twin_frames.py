@@ -8,9 +8,9 @@ import pytest
 from calibration.runs.domain_gap import frame_stats
 from controller.params import preset
 from controller.perception import detect
+from twin.scenario.catalog import SCENARIOS
 from twin.sim.onboard_camera import CameraConfig, OnboardCamera
 from twin.sim.physics import Pose2D, TwinPhysics
-from twin.scenario.catalog import SCENARIOS
 
 PAPER = preset("paper")
 POSES = [Pose2D(x, y, heading) for x, y in ((0.0, 0.0), (-1.5, 1.0), (1.0, 1.0)) for heading in (0, 90, 180, 270)]

@@ -1,4 +1,5 @@
-"""twin/sim/physics.py and twin/sim/fixed_duty_motion.py: the follower's open-loop motion against Section III, the drive chain."""
+"""twin/sim/physics.py and twin/sim/fixed_duty_motion.py: the follower's open-loop motion against Section III,
+the drive chain."""
 import dataclasses
 import math
 
@@ -114,7 +115,8 @@ def test_duties_map_to_volts_of_the_l293d(physics):
 
 
 def test_a_side_at_duty_0_and_a_stiff_battery():
-    stiff = TwinPhysics.from_world(WorldOptions(chassis=dataclasses.replace(model_chassis(), battery_resistance_ohm=0.0)))
+    stiff = TwinPhysics.from_world(WorldOptions(chassis=dataclasses.replace(model_chassis(),
+                                                                            battery_resistance_ohm=0.0)))
     stiff.reset()
     stiff.set_duties(0.0, 0.8)
     stiff.advance(1)
@@ -150,7 +152,8 @@ def test_a_command_reaches_the_motors_at_its_step_inside_a_supply_block(physics)
         physics.set_supply_block_steps(0)
 
 
-@pytest.mark.parametrize("left,right,what", [(1.0, 1.0, "speed_mps"), (0.6, 1.0, "yaw_rate_dps"), (0.0, 1.0, "yaw_rate_dps")])
+@pytest.mark.parametrize("left,right,what", [(1.0, 1.0, "speed_mps"), (0.6, 1.0, "yaw_rate_dps"),
+                                             (0.0, 1.0, "yaw_rate_dps")])
 def test_supply_blocks_keep_the_open_loop_motion_of_a_solve_every_step(left, right, what):
     """The supply solved every step (the stepping before blocks) and every SUPPLY_BLOCK_STEPS: within 0.5 %."""
     physics = TwinPhysics.from_world()

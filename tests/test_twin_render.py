@@ -4,10 +4,10 @@ import json
 import numpy as np
 import pytest
 
-from controller.telemetry import read_telemetry
 from cli import main
-from tests.videos import read_video
 from controller.runlog import load_run
+from controller.telemetry import read_telemetry
+from tests.videos import read_video
 from twin.viz.panels import TITLE_HEIGHT_PX
 from twin.viz.render import frame_rates_hz, load_run_frames, pose_between
 from twin.viz.video import FRAME_PANEL_SIZE_PX, HALF_WIDTH_PX, OVERHEAD_SIZE_PX, VIDEO_SIZE_PX

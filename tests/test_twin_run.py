@@ -10,11 +10,11 @@ import time
 import numpy as np
 import pytest
 
+from cli import main
 from controller.params import preset
 from controller.runlog import load_run
 from controller.telemetry import COLUMNS, read_telemetry
 from tests.conftest import REPO
-from cli import main
 from twin.run import TRUTH_COLUMNS, RunConfig, run
 from twin.scenario.catalog import SCENARIOS, get_scenario
 

@@ -6,10 +6,10 @@ import pytest
 
 from calibration.runs.scenario_make import from_circle, from_run
 from cli import main
-from twin.run import RunConfig, run
-from twin.scenario.scenario_files import SCENARIO_DIR, read_scenario, write_scenario
-from twin.scenario.catalog import INVENTED, SCENARIOS, get_scenario
 from tests.conftest import REPO
+from twin.run import RunConfig, run
+from twin.scenario.catalog import INVENTED, SCENARIOS, get_scenario
+from twin.scenario.scenario_files import SCENARIO_DIR, read_scenario, write_scenario
 
 RUNS_2019 = {"left-turn-2019": "leftTurnKalman", "sporadic-obscuration-2019": "sporadicObscurationNoKalman"}
 
@@ -69,9 +69,11 @@ def test_a_scenario_file_round_trips_and_bad_files_are_one_line(tmp_path):
     assert back.sheet_raised_s == scenario.sheet_raised_s and back.start == scenario.start
     assert back.leader_path.x_m.tolist() == scenario.leader_path.x_m.tolist()  # repr floats: exact
     straight = read_scenario(write_scenario(get_scenario("straight"), tmp_path, "x"))
-    assert straight.segments[0].turn_radius_m == math.inf and straight.leader_start == get_scenario("straight").leader_start
+    assert (straight.segments[0].turn_radius_m == math.inf
+            and straight.leader_start == get_scenario("straight").leader_start)
     good = (SCENARIO_DIR / "circle-2019.toml").read_text()
-    for change, message in ((("duration_s = 30.0", "duration_s = -1.0"), "duration_s: must be in (0, 3600] s, got -1.0"),
+    for change, message in ((("duration_s = 30.0", "duration_s = -1.0"),
+                             "duration_s: must be in (0, 3600] s, got -1.0"),
                             (("speed_mps = 0.409", "speed_mps = nan"), "expected a finite number"),
                             (("name =", "nom = 1\nname ="), "unknown key(s) nom"),
                             (("[leader_start]", 'leader_path = "none.csv"\n[leader_start]'), "not both")):
@@ -91,8 +93,8 @@ def test_each_2019_scenario_runs(name):
 
 
 def test_the_report_and_the_claims_spec_run_the_2019_scenarios():
-    from twin.viz.report import REPORT_FIGURES  # the report's run: tests/test_twin_render.py
     from twin.sweep.spec import load_spec
+    from twin.viz.report import REPORT_FIGURES  # the report's run: tests/test_twin_render.py
 
     figures = {f.file: {t.scenario for t in f.tests} for f in REPORT_FIGURES}
     assert figures["fig5_2019.png"] == {"circle-2019", "left-turn-2019", "sporadic-obscuration-2019"}
@@ -107,7 +109,8 @@ def test_make_scenario_writes_a_scenario_twin_run_reads(real_runs, tmp_path, cap
     assert main(["make-scenario", run_dir, "--name", "my-run", "--out", str(tmp_path)]) == 0
     assert "my-run: 7.02 s, truck path of 81 rows, 5 sheet span(s)" in capsys.readouterr().out
     mine = read_scenario(tmp_path / "my-run.toml")
-    assert (tmp_path / "my-run.leader_path.csv").is_file() and mine.description == "rebuilt from sporadicObscurationNoKalman"
+    assert ((tmp_path / "my-run.leader_path.csv").is_file()
+            and mine.description == "rebuilt from sporadicObscurationNoKalman")
     assert mine.sheet_raised_s == get_scenario("sporadic-obscuration-2019").sheet_raised_s
     for argv, message in ((["README.md", "--name", "x"], "expected a run folder or an overhead calibration .toml"),
                           ([run_dir, "--name", "a/b"], "--name 'a/b': expected lower-case"),

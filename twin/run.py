@@ -24,20 +24,20 @@ import numpy as np
 from controller.follower import Follower
 from controller.interface import Command, Controller
 from controller.loader import BUILT_IN, ControllerSpec, build, resolve
-from controller.safety_layer import SafeController
 from controller.params import Params, preset
 from controller.runfolder import RunFolder
 from controller.runlog import NPZ_NAME, write_frames
+from controller.safety_layer import SafeController
 from controller.telemetry import COLUMN_DTYPES, TelemetryRecord, TelemetryWriter
-from twin.sim.onboard_camera import CameraConfig, FrameClock, LoggedClock, OnboardCamera
+from twin.run_summary import summarize
 from twin.scenario.faults import FAULT_COLUMNS, FaultConfig, FaultInjector
 from twin.scenario.room_look import LookConfig, apply_look
-from twin.sim.chassis_params import ChassisParams, params_text
 from twin.scenario.scenario_types import Scenario
+from twin.sim.chassis_params import ChassisParams, params_text
 from twin.sim.leader import LeaderDriver, PathDriver, TruckSpec
 from twin.sim.limits import check_duration_s
+from twin.sim.onboard_camera import CameraConfig, FrameClock, LoggedClock, OnboardCamera
 from twin.sim.physics import TwinPhysics
-from twin.run_summary import summarize
 from twin.sim.world import WorldOptions
 
 TRUTH_COLUMNS = ("true_range_m", "true_angle_deg", "follower_x_m", "follower_y_m", "follower_yaw_deg",
@@ -82,7 +82,8 @@ class RunConfig:
     frame_times_s: Optional[tuple[float, ...]] = None
     """Capture at these times (a re-enacted run's logged ones) instead of the camera's clock."""
     controller: Optional[str] = None
-    """``module:factory`` or ``path/to/file.py:factory`` (``controller.loader``); the built-in ``Follower`` when None."""
+    """``module:factory`` or ``path/to/file.py:factory`` (``controller.loader``);
+    the built-in ``Follower`` when None."""
 
     @property
     def run_duration_s(self) -> float:
@@ -245,7 +246,8 @@ class _Frames:
         self.n += 1
 
     def _layout(self) -> dict[str, tuple[np.dtype, tuple[int, ...]]]:
-        return {"camera": (np.dtype(np.uint8), (self.n, *self.shape, 3)), "mask": (np.dtype(np.bool_), (self.n, *self.shape))}
+        return {"camera": (np.dtype(np.uint8), (self.n, *self.shape, 3)),
+                "mask": (np.dtype(np.bool_), (self.n, *self.shape))}
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """(N, H, W, 3) uint8 frames and (N, H, W) bool masks, mapped from the files (read-only)."""

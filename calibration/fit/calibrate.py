@@ -20,13 +20,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
+from calibration.fit.ball_renders import TwinCamera, measure_twin_camera
 from calibration.fit.controller_fit import TwinMotion, measure_twin_motion
 from calibration.fit.measurements import Measurements
-from calibration.fit.section3_runs import TwinFloor
 from calibration.fit.physics_fit import PhysicsFit, fit_physics
 from calibration.fit.run_fit import load_series, series_bins
+from calibration.fit.section3_runs import TwinFloor
 from calibration.fit.target_table import Row, finite_or_none, table_rows
-from calibration.fit.ball_renders import TwinCamera, measure_twin_camera
 from controller.params import Params, params_to_dict
 from twin.sim.chassis_params import ChassisParams, params_text
 

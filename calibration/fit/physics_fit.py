@@ -14,12 +14,12 @@ import numpy as np
 from mujoco import sysid
 
 from calibration.fit.measurements import Measurements
-from calibration.fit.section3_runs import TwinFloor, crossing_deg
 from calibration.fit.run_fit import RunSeries, series_residuals, twin_rates
+from calibration.fit.section3_runs import TwinFloor, crossing_deg
 from controller.params import SteeringParams
-from twin.sim.supply import DriveState, terminal_volts
 from twin.sim.chassis_params import ChassisParams
 from twin.sim.fixed_duty_motion import Motion
+from twin.sim.supply import DriveState, terminal_volts
 
 FITTED = ("motor_constant_left_v_s_per_rad", "motor_constant_right_v_s_per_rad", "gear_coulomb_friction_nm",
           "front_axle_toe_deg")
@@ -87,7 +87,8 @@ def observe(physics: ChassisParams, measurements: Measurements, steering: Steeri
     spin = tuple(floor.drive(s.duty_left, s.duty_right) for s in measurements.spin)
     c = measurements.straight_correction
     low, high = c.theta0_deg - c.sigma_deg, c.theta0_deg + c.sigma_deg
-    theta0 = crossing_deg(low, floor.cruise_yaw_rate_dps(low, steering), high, floor.cruise_yaw_rate_dps(high, steering))
+    theta0 = crossing_deg(low, floor.cruise_yaw_rate_dps(low, steering),
+                          high, floor.cruise_yaw_rate_dps(high, steering))
     return Observation(physics, straight, spin, theta0, tuple(twin_rates(run, physics) for run in series))
 
 

@@ -8,11 +8,11 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Optional, Sequence
 
+from calibration.fit.ball_renders import TwinCamera
 from calibration.fit.consistency import speed_decay_conflict, yellow_area_conflict
 from calibration.fit.controller_fit import TwinMotion
 from calibration.fit.measurements import Measurements
 from calibration.fit.physics_fit import Observation
-from calibration.fit.ball_renders import TwinCamera
 from twin.sim.fixed_duty_motion import STILL_MPS
 
 SPEED_REL = 0.02
@@ -44,7 +44,8 @@ class Row:
 
     @property
     def within(self) -> bool:
-        return math.isfinite(self.error) and abs(self.error) <= (100.0 * self.tolerance if self.relative else self.tolerance)
+        return math.isfinite(self.error) and abs(self.error) <= (100.0 * self.tolerance
+                                                                 if self.relative else self.tolerance)
 
     def to_dict(self) -> dict:
         return {**asdict(self), "error": finite_or_none(self.error), "within": self.within,

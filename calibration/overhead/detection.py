@@ -4,7 +4,8 @@ The ball is over-exposed in these clips: a near-white disc with a yellow-green r
 least as bright as red (the sunlit wood is red above green, the couch blue above green).
 Candidates are round blobs of that colour (aspect and fill of a disc) that differ from the clip's
 median background; the one nearest the track's prediction wins, so the sun patches (static, striped)
-and the ball's reflection in the glossy floor are rejected by motion, shape and continuity. The follower is the moving blob (difference to
+and the ball's reflection in the glossy floor are rejected by motion, shape and continuity.
+The follower is the moving blob (difference to
 the clip's median background) nearest its own prediction, away from the truck.
 """
 from __future__ import annotations
@@ -19,7 +20,8 @@ import cv2
 import numpy as np
 
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
-"""FFmpeg's own complaints about a broken file ("moov atom not found") stay quiet: the ValueError says it in one line."""
+"""FFmpeg's own complaints about a broken file ("moov atom not found") stay quiet:
+the ValueError says it in one line."""
 
 BALL_GREEN_OVER_BLUE = 12
 """Green minus blue of a ball pixel (0-255): the rim is yellow-green, the white core still leans yellow."""
@@ -113,7 +115,8 @@ def ball_candidates(frame: np.ndarray, roi: np.ndarray) -> list[Blob]:
         if aspect > BALL_ASPECT_MAX or fill < BALL_FILL_MIN:
             continue
         moments = cv2.moments(contour)
-        u, v = (moments["m10"] / moments["m00"], moments["m01"] / moments["m00"]) if moments["m00"] else (x + w / 2, y + h / 2)
+        u, v = (moments["m10"] / moments["m00"],
+                moments["m01"] / moments["m00"]) if moments["m00"] else (x + w / 2, y + h / 2)
         roundness = min(1.0, fill / (math.pi / 4)) / aspect
         out.append(Blob(u, v, 0.5 * (w + h), float(y + h), roundness))
     return out
@@ -172,7 +175,8 @@ class Tracker:
     """Nearest-to-prediction association with a constant-velocity prediction and a growing gate."""
 
     def __init__(self, start_px: tuple[float, float], gate_px: float, size_px: Optional[float] = None) -> None:
-        """``size_px``: the object's size at the start; then blobs of more than SIZE_RATIO_MAX times it, or less, are not it."""
+        """``size_px``: the object's size at the start;
+        then blobs of more than SIZE_RATIO_MAX times it, or less, are not it."""
         self.size_px = size_px
         self.position = np.array(start_px, float)
         self.velocity = np.zeros(2)

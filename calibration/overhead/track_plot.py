@@ -11,6 +11,7 @@ def plot_tracks(path: Path, tracks: np.ndarray, title: str) -> Path:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     from twin.viz.plots import save_figure
 
     fig, ax = plt.subplots(figsize=(6.5, 6.5))

@@ -171,7 +171,8 @@ def calibration_from_dict(data: dict[str, Any]) -> RunCalibration:
     ball_height = BALL_CENTER_HEIGHT_M
     if "truck_hubs_px" in labels or "ball_over_hubs_px" in labels:
         try:
-            hubs, ball_over = (_pairs([labels[key]], f"labels.{key}")[0] for key in ("truck_hubs_px", "ball_over_hubs_px"))
+            hubs, ball_over = (_pairs([labels[key]], f"labels.{key}")[0]
+                               for key in ("truck_hubs_px", "ball_over_hubs_px"))
         except KeyError as err:
             raise ValueError(f"labels: truck_hubs_px and ball_over_hubs_px go together; missing {err}") from None
         ball_height = ball_height_over_hubs_m(camera, ball_over, hubs)

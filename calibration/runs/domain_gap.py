@@ -150,7 +150,8 @@ def table(columns: Sequence[FrameStats]) -> str:
              ("2019 car's Eq. 14 range / reference range, median", lambda s: _cell(s.flown_range_ratio, 3)),
              ("ball's disc range / reference range, median", lambda s: _cell(s.disc_range_ratio, 3)),
              ("odometry: median NCC, consecutive frames", lambda s: _cell(s.odometry_ncc, 2)),
-             (f"odometry: pairs at NCC >= {OdometryConfig().min_ncc:g} (%)", lambda s: _cell(s.odometry_confident_pct, 0))]
+             (f"odometry: pairs at NCC >= {OdometryConfig().min_ncc:g} (%)",
+              lambda s: _cell(s.odometry_confident_pct, 0))]
     header = "| statistic | " + " | ".join(s.name for s in columns) + " |"
     lines = [header, "|" + "---|" * (len(columns) + 1)]
     lines += ["| " + label + " | " + " | ".join(cell(s) for s in columns) + " |" for label, cell in rows]

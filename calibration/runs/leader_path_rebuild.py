@@ -17,8 +17,8 @@ from typing import Optional
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
-from twin.sim.leader_path_file import LeaderPath, wrap_deg
 from twin.run_summary import blind_runs
+from twin.sim.leader_path_file import LeaderPath, wrap_deg
 
 SPEED_NOISE_MPS2 = 0.5
 """Process noise of the smoother: the truck's acceleration, m/s^2 per sqrt(s) (it starts and turns in ~0.3 s)."""
@@ -108,7 +108,8 @@ def _along_arc(start_xy: np.ndarray, heading_rad: float, curvature: float,
 
 
 def _arc_from(start_xy: np.ndarray, start_heading_rad: float, end_xy: np.ndarray) -> tuple[float, float]:
-    """(length m, curvature 1/m) of the one arc that leaves ``start_xy`` at ``start_heading_rad`` and reaches ``end_xy``."""
+    """(length m, curvature 1/m) of the one arc that leaves ``start_xy`` at ``start_heading_rad``
+    and reaches ``end_xy``."""
     chord = np.asarray(end_xy, float) - np.asarray(start_xy, float)
     chord_len = float(np.hypot(*chord))
     half = _wrap_rad(math.atan2(chord[1], chord[0]) - start_heading_rad)

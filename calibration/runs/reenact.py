@@ -19,18 +19,18 @@ from calibration.runs.replay_duties import START, TwinDrive, drive_logged_duties
 from controller.params import Params, PerceptionParams
 from controller.replay import DEFAULT_PRESET
 from controller.runlog import PARAMS_NAME, RecordedRun, load_run
+from twin.run import RunConfig, RunResult, json_ready, run
+from twin.run_summary import blind_spans
+from twin.scenario.catalog import get_scenario
+from twin.scenario.scenario_types import Scenario
 from twin.sim.camera_config import CameraConfig
+from twin.sim.chassis_params import ChassisParams
 from twin.sim.command_params import command_params
 from twin.sim.leader_path_file import LeaderPath, read_leader_path
 from twin.sim.limits import MAX_SEED_RUNS
 from twin.sim.physics import Pose2D
-from twin.sim.chassis_params import ChassisParams
-from twin.run import RunConfig, RunResult, json_ready, run
-from twin.viz.run_outputs import run_and_write
-from twin.scenario.catalog import get_scenario
-from twin.scenario.scenario_types import Scenario
-from twin.run_summary import blind_spans
 from twin.sim.world import camera_and_ball_offsets_m
+from twin.viz.run_outputs import run_and_write
 
 SUMMARY_NAME = "summary.json"
 
@@ -260,7 +260,8 @@ def summary(reenactment: Reenactment, compared: Comparison) -> dict:
         "sheet_raised_s": [list(span) for span in reenactment.scenario.sheet_raised_s],
         **numbers,
         "first_blind_start_difference_s": (twin_blind[0][0] - real_blind[0][0] if real_blind and twin_blind else None),
-        "first_blind_length_difference_s": ((twin_blind[0][1] - twin_blind[0][0]) - (real_blind[0][1] - real_blind[0][0])
+        "first_blind_length_difference_s": ((twin_blind[0][1] - twin_blind[0][0])
+                                            - (real_blind[0][1] - real_blind[0][0])
                                             if real_blind and twin_blind else None),
     }
 

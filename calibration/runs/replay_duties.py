@@ -25,8 +25,8 @@ from calibration.runs.odometry import OdometryConfig, YawTrack, estimate_yaw, wi
 from controller.params import PerceptionParams
 from controller.runlog import RecordedRun, load_run
 from controller.telemetry import format_value
-from twin.sim.onboard_camera import CameraConfig, OnboardCamera, paired_capture_times
 from twin.sim.chassis_params import ChassisParams, model_chassis
+from twin.sim.onboard_camera import CameraConfig, OnboardCamera, paired_capture_times
 from twin.sim.physics import Pose2D, TwinPhysics
 from twin.sim.world import WorldOptions
 

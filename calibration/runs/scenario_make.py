@@ -16,9 +16,9 @@ from pathlib import Path
 from typing import Any, Optional
 
 from controller.tomlfile import load_toml
-from twin.sim.pose import Pose2D
 from twin.scenario.catalog import get_scenario
 from twin.scenario.scenario_types import Scenario, Segment
+from twin.sim.pose import Pose2D
 
 CIRCLE_DURATION_S = 30.0
 """The report's circle test lasts 30 s (Section VI)."""

@@ -6,7 +6,8 @@ run ends, on a press of start/stop, on a long press of shutdown, on SIGINT / SIG
 on a safe stop: any exception in the loop, a duty outside [0, 1] or NaN, a controller
 state that is not finite, or no frame for ``watchdog_s``. A coast stop (the ball out of
 sight for longer than ``tracker.max_coast_s``) is no fault: the motors stop, both turn
-signals light, and the drive goes on when the ball is seen again. A safe stop turns both PWM outputs to 0 at once (the watchdog from its
+signals light, and the drive goes on when the ball is seen again.
+A safe stop turns both PWM outputs to 0 at once (the watchdog from its
 own thread, the rest in the loop's ``except``), lights the error LED and logs why.
 """
 from __future__ import annotations

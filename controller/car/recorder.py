@@ -1,4 +1,5 @@
-"""A drive's run folder: ``telemetry.csv``, ``params.toml`` and, optionally, the frames, as ``controller.replay`` reads them.
+"""A drive's run folder: ``telemetry.csv``, ``params.toml`` and, optionally, the frames,
+as ``controller.replay`` reads them.
 
 Crash safety: the CSV is flushed every row (``TelemetryWriter``). Frames are appended
 raw to ``frames.u8`` (their shape in ``frames.json``) and flushed *before* their row, so

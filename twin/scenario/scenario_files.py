@@ -117,7 +117,8 @@ def read_scenario(path: str | Path) -> Scenario:
     def build(tables: dict) -> Scenario:
         unknown = set(tables) - _KEYS
         if unknown:
-            raise ValueError(f"unknown key(s) {', '.join(sorted(unknown))}; expected some of {', '.join(sorted(_KEYS))}")
+            raise ValueError(f"unknown key(s) {', '.join(sorted(unknown))}; "
+                             f"expected some of {', '.join(sorted(_KEYS))}")
         name = _text(tables, "name")
         if not name:
             raise ValueError("name: missing")

@@ -108,7 +108,8 @@ class AutoExposure:
             self._set(self.gain * self._correction(expose(self.gain)))
 
     def update(self, frame: np.ndarray, dt_s: float) -> None:
-        """After delivering ``frame``, move the gain towards the target by the share of ``dt_s`` in the time constant."""
+        """After delivering ``frame``, move the gain towards the target
+        by the share of ``dt_s`` in the time constant."""
         fraction = 1.0 - math.exp(-dt_s / self.config.timeconst_s)
         self._set(self.gain * self._correction(frame) ** fraction)
 

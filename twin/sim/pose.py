@@ -19,7 +19,8 @@ class Pose2D(NamedTuple):
 
 
 MAX_LATENCY_S = 1.0
-"""Longest command latency ``TwinPhysics.set_command_latency`` accepts (a plain value: ``twin.scenario.faults`` checks it too)."""
+"""Longest command latency ``TwinPhysics.set_command_latency`` accepts
+(a plain value: ``twin.scenario.faults`` checks it too)."""
 
 ORIGIN = Pose2D(0.0, 0.0, 0.0)
 """Where ``measure_motion`` starts by default: 1.9 m of floor ahead before the sofa."""

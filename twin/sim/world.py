@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 from dm_control import mjcf
 
 from models import MODELS_DIR
-from twin.sim.mjcf_schema import ensure_dcmotor
 from twin.sim.chassis_params import ChassisParams, apply_chassis, model_chassis, parse_follower
+from twin.sim.mjcf_schema import ensure_dcmotor
 from twin.sim.room import ROOM_XML
 
 TRUCK_XML = MODELS_DIR / "leader" / "truck.xml"

@@ -157,7 +157,8 @@ def write_summary(table: pa.Table, axes: Sequence[str], out_dir: Path) -> list[P
         head = [axis, "runs", *RATES.values(), *MEANS.values()]
         lines += [f"## by {axis}", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for value, runs, est in groups:
-            cells = [_label(value), str(runs)] + [est[n].text(".2f") for n in RATES] + [est[n].text(".3f") for n in MEANS]
+            cells = ([_label(value), str(runs)] + [est[n].text(".2f") for n in RATES]
+                     + [est[n].text(".3f") for n in MEANS])
             lines.append("| " + " | ".join(cells) + " |")
             csv_rows += [[axis, _label(value), name, e.n, e.value, e.low, e.high] for name, e in est.items()]
         lines += ["", f"![{axis}](plots/{_file_name(axis)}.png)", ""]

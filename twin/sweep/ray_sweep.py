@@ -157,7 +157,9 @@ def _run_sweep(spec: SweepSpec, out_dir: Path, address: Optional[str], workers: 
                 if todo:
                     submit(actor)
         wall_s = time.perf_counter() - start
-    finally:
-        store.write_parquet()
-        ray.shutdown()
+    finally:  # Ray is shut down even when the table cannot be written
+        try:
+            store.write_parquet()
+        finally:
+            ray.shutdown()
     return SweepReport(len(spec.cells), len(spec.cells) - skipped, skipped, failed, len(actors), ray_start_s, wall_s)

@@ -25,12 +25,12 @@ from typing import Any, Mapping
 from controller.fields import replace_from_table
 from controller.loader import resolve
 from controller.params import Params, params_from_dict, preset
-from twin.sim.camera_config import CameraConfig, ExposureConfig
-from twin.scenario.faults import FaultConfig
-from twin.scenario.room_look import LookConfig
-from twin.sim.chassis_params import ChassisParams, model_chassis
 from twin.run import RunConfig
 from twin.scenario.catalog import get_scenario
+from twin.scenario.faults import FaultConfig
+from twin.scenario.room_look import LookConfig
+from twin.sim.camera_config import CameraConfig, ExposureConfig
+from twin.sim.chassis_params import ChassisParams, model_chassis
 
 RUN_AXES = ("scenario", "preset", "kalman", "seed", "duration_s", "controller")
 """Axes of one name; ``scenario`` is required."""

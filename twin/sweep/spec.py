@@ -35,10 +35,11 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Optional
 
 import numpy as np
 
+from controller.loader import resolve
 from controller.tomlfile import brief, load_toml
 from twin.sim.limits import MAX_CELLS, MAX_SEED, check_seed
 from twin.sweep.run_axes import AXIS_DEFAULTS, RUN_AXES, axis_value, check_axis, run_config
@@ -57,11 +58,14 @@ class Cell:
     test: str
     sample: int
     axes: dict[str, Any]
+    controller_sha256: Optional[str] = None
+    """The SHA-256 of the controller's source file: an edited controller makes new cells, never mixed ones."""
 
     @property
     def key(self) -> str:
-        """16 hex digits of the SHA-256 of the axes as canonical JSON."""
-        text = json.dumps(self.axes, sort_keys=True, separators=(",", ":"))
+        """16 hex digits of the SHA-256 of the axes (and the controller's file hash) as canonical JSON."""
+        identity = self.axes if self.controller_sha256 is None else {**self.axes, "": self.controller_sha256}
+        text = json.dumps(identity, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -247,9 +251,11 @@ def build_spec(data: dict[str, Any], name: str = "sweep") -> SweepSpec:
                 controller = run_config(axes).controller
             except ValueError as err:
                 raise ValueError(f"test {test_name}: {err}") from None
+            sha256 = None
             if controller is not None:  # the file's absolute path, for workers in any folder
                 axes["controller"] = controller
-            cell = Cell(len(cells), test_name, s, axes)
+                sha256 = resolve(controller).sha256
+            cell = Cell(len(cells), test_name, s, axes, sha256)
             if cell.key in seen:
                 other, other_name = seen[cell.key]
                 raise ValueError(f"test {test_name}: " + ("two of its cells make the same run (a [grid] list holds a "

@@ -61,9 +61,9 @@ class CellRunner:
 
     def run_cell(self, cell: Cell) -> dict[str, Any]:
         """The cell's row: its summary and outcomes, or ``failed`` with the error."""
-        from twin.sweep.run_axes import run_config
         from twin.run_outcomes import outcomes
         from twin.sweep.results import SUMMARY_COLUMNS
+        from twin.sweep.run_axes import run_config
 
         row = {**cell_row(cell), "worker": self.worker, **self.versions}
         out_dir = self.runs_dir / cell.key
