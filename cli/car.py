@@ -38,7 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--preset", default="flown2019", help="parameter preset (paper, flown2019); default flown2019")
     run.add_argument("--no-kalman", action="store_true", help="steer from the raw measurement")
     run.add_argument("--log", metavar="DIR", help="write each drive's telemetry.csv into DIR (strftime fields allowed)")
-    run.add_argument("--save-frames", action="store_true", help="also write DIR/frames.npz for controller.replay")
+    run.add_argument("--save-frames", action="store_true", help="also write DIR/frames.npz for follower-replay")
     run.add_argument("--source", default="picamera2",
                      help="picamera2 (default), usb or usb:N (OpenCV device N), or a recorded run folder")
     run.add_argument("--pace", choices=PACES, default="fast",

@@ -29,6 +29,7 @@ def test_recorded_run_plays_every_frame_with_its_logged_time(real_runs):
         source.read()
     assert np.array_equal(np.stack([f.rgb for f in frames]), run.camera)
     assert [f.t_s for f in frames] == [float(t) for t in run.log["t_s"]]
+    assert str(source) == f"the recorded run {run.path} (fast pace)"  # what follower-car logs as its source
 
 
 def test_recorded_pace_follows_the_logged_times(real_runs):

@@ -8,7 +8,7 @@ are imported by the classes that need them (``controller.car.deps``).
     drive.py     L293DDrive: PWM on the enable pins, direction on the inputs
     panel.py     Panel: the five status LEDs and the two buttons
     safety.py    SafetyGuard (every safe stop), Watchdog, SIGINT / SIGTERM handling
-    recorder.py  a drive's run folder: telemetry.csv and frames for controller.replay
+    recorder.py  a drive's run folder: telemetry.csv and frames for follower-replay
     loop.py      Car: the main loop
     config.py    CarParams: pins, PWM, camera, timings (the [car] table of a params file)
     launch.py    the controller session follower-car runs (its parsing: cli/car.py)

@@ -184,6 +184,9 @@ class RecordedRunSource:
         self._next = 0
         self._start: Optional[float] = None
 
+
+    def __str__(self) -> str:
+        return f"the recorded run {self.run.path} ({self.pace} pace)"
     def read(self) -> Frame:
         i = self._next
         if i >= len(self._t_s):
