@@ -20,7 +20,7 @@ from controller.follower import Follower
 from controller.interface import Command, Controller
 from controller.params import Params
 from controller.perception import Detection, check_frame, detect
-from controller.steering import STOP_COAST_LIMIT, STOP_NOT_FINITE
+from controller.steering import STOP_COAST_LIMIT, STOP_NOT_FINITE, clip
 from controller.telemetry import TelemetryRecord
 
 log = logging.getLogger("controller")
@@ -162,8 +162,7 @@ class SafeController:
             self._t_seen_s = t_s
         if given is None:
             return 0.0, 0.0, self.stop_reason
-        duty_left, duty_right = (d if 0.0 <= d <= 1.0 else min(1.0, max(0.0, d))
-                                 for d in (given.duty_left, given.duty_right))
+        duty_left, duty_right = clip(given.duty_left, 0.0, 1.0), clip(given.duty_right, 0.0, 1.0)
         reason = given.record.stop_reason if given.record is not None else given.columns.get("stop_reason", "")
         if not visible and blind_s > self.params.tracker.max_coast_s and (duty_left or duty_right):
             return 0.0, 0.0, STOP_COAST_LIMIT

@@ -35,7 +35,7 @@ def stop(reason: str) -> Duties:
     return STOP._replace(stop_reason=reason)
 
 
-def _clip(value: float, low: float, high: float) -> float:
+def clip(value: float, low: float, high: float) -> float:
     """``value`` within [low, high]; NaN stays NaN (``max``/``min`` alone would turn it into a bound)."""
     return value if math.isnan(value) else max(low, min(high, value))
 
@@ -53,9 +53,9 @@ def steer(range_m: float, angle_deg: float, p: SteeringParams) -> Duties:
         return stop(STOP_NOT_FINITE)
     steer_deg = p.steer_gain * angle_deg
     if p.clip_steer_before_offset:
-        steer_deg = _clip(steer_deg, -90.0, 90.0)
-    phi = _clip(steer_deg + p.theta0_deg, -90.0, 90.0)
-    throttle = _clip(
+        steer_deg = clip(steer_deg, -90.0, 90.0)
+    phi = clip(steer_deg + p.theta0_deg, -90.0, 90.0)
+    throttle = clip(
         p.throttle_gain_per_m * (range_m - p.desired_range_m)
         + p.angle_throttle_gain_per_deg * abs(angle_deg),
         0.0,
