@@ -3,6 +3,7 @@ the memory a command may take."""
 import argparse
 import contextlib
 import resource
+from pathlib import Path
 from typing import Callable, Iterator
 
 
@@ -12,6 +13,24 @@ def run_command(add_commands: Callable[[argparse._SubParsersAction], None], *arg
     add_commands(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(list(argv))
     return args.handler(args)
+
+
+def write_follower_log(path: Path, frames: int, hidden_every: int, column_px: Callable[[int], int]) -> None:
+    """A telemetry.csv as ``follower-car run`` writes it: the real Follower (paper preset) at 10 Hz on 80x60
+    frames with a 3x3 yellow ball at ``column_px(i)``, hidden on frames ``i % hidden_every == 3``."""
+    import numpy as np
+
+    from controller import Follower, preset
+    from controller.telemetry import TelemetryWriter
+
+    follower = Follower(preset("paper"))
+    with TelemetryWriter(path) as writer:
+        for i in range(frames):
+            frame = np.zeros((60, 80, 3), np.uint8)
+            if i % hidden_every != 3:
+                x = column_px(i)
+                frame[28:31, x:x + 3] = (255, 255, 0)
+            writer.write(follower.step(frame, 0.1 * i).record)
 
 
 def printed_value(out: str, label: str) -> float:

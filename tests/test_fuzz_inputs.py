@@ -24,7 +24,7 @@ from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.control import currently_in_test_context
 
-from tests.cli_support import address_space_capped
+from tests.cli_support import address_space_capped, write_follower_log
 
 MAX_SEED = 2 ** 32 - 1
 MAX_CELLS = 100_000
@@ -371,17 +371,8 @@ def _csv_line(row: list[str]) -> str:
 @pytest.fixture(scope="module")
 def telemetry_text(tmp_path_factory) -> str:
     """A telemetry.csv as `follower-car run` writes it: the real Follower on frames with a ball now and then."""
-    from controller import Follower, preset
-    from controller.telemetry import TelemetryWriter
-
     path = tmp_path_factory.mktemp("log") / "telemetry.csv"
-    follower = Follower(preset("paper"))
-    with TelemetryWriter(path) as writer:
-        for i in range(12):
-            frame = np.zeros((60, 80, 3), np.uint8)
-            if i % 4 != 3:
-                frame[28:31, 20 + 3 * i:23 + 3 * i] = (255, 255, 0)
-            writer.write(follower.step(frame, 0.1 * i).record)
+    write_follower_log(path, frames=12, hidden_every=4, column_px=lambda i: 20 + 3 * i)
     return path.read_text(encoding="utf-8")
 
 

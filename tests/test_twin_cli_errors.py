@@ -15,8 +15,8 @@ import pytest
 
 from calibration.fit.measurements import DEFAULT_MEASUREMENTS
 from cli import EXIT_USAGE, main
-from controller import Follower, preset
-from controller.telemetry import TelemetryWriter, read_telemetry
+from controller.telemetry import read_telemetry
+from tests.cli_support import write_follower_log
 
 BROKEN_LINE = 6
 """The telemetry line (header = 1) the edits break."""
@@ -36,14 +36,7 @@ def _one_error_line(capfd: pytest.CaptureFixture, argv: list[str]) -> str:
 def follower_log(tmp_path_factory) -> Path:
     """A telemetry.csv the way `follower-car run` writes it: the real Follower, the ball hidden every 7th frame."""
     path = tmp_path_factory.mktemp("run") / "telemetry.csv"
-    follower = Follower(preset("paper"))
-    with TelemetryWriter(path) as writer:
-        for i in range(40):
-            frame = np.zeros((60, 80, 3), np.uint8)
-            if i % 7 != 3:
-                x = 20 + 5 * i % 40
-                frame[28:31, x:x + 3] = (255, 255, 0)
-            writer.write(follower.step(frame, 0.1 * i).record)
+    write_follower_log(path, frames=40, hidden_every=7, column_px=lambda i: 20 + 5 * i % 40)
     assert read_telemetry(path)["coasting"].any()  # coasting frames log finite rates: the log fits
     assert main(["motion-fit", str(path)]) == 0
     return path
