@@ -24,6 +24,7 @@ from twin.sim.pose import Pose2D
 
 if TYPE_CHECKING:
     from calibration.runs.ball_disc import RangeScale
+    from calibration.runs.reenact import Reenactment
 
 
 def _seed(text: str) -> int:
@@ -58,11 +59,13 @@ def _scale_text(scale: RangeScale) -> str:
 def _claims(args: argparse.Namespace, out: Path) -> int:
     import csv
 
-    from calibration.runs.reenact import CLAIM_COLUMNS, claims_text, prepare, seed_runs
+    from calibration.runs.reenact import CLAIM_COLUMNS, claims_text, prepare, seed_runs, with_sheet_speed
     from controller.runfolder import RunFolder
 
     reenactment, _ = prepare(args.run_dir, params_file=args.params, preset_name=args.preset,
-                             leader_path_csv=args.leader_path, range_scale_given=args.range_scale)
+                             leader_path_csv=args.leader_path, range_scale_given=args.range_scale,
+                             pair_lag_s=args.pair_lag)
+    reenactment = with_sheet_speed(reenactment, args.sheet_speed)
     rows = seed_runs(reenactment, args.seeds)
     lines = [f"{args.run_dir} re-enacted over seeds 0-{args.seeds - 1} ({reenactment.params_source}, physics "
              f"{'model' if reenactment.physics is None else '[twin] table'}, truck path from the "
@@ -79,6 +82,32 @@ def _claims(args: argparse.Namespace, out: Path) -> int:
     print("\n".join(lines))
     print(f"wrote {out / 'claims.csv'}, {out / 'claims.md'}")
     return 0
+
+
+def _sheet_speed(text: str) -> object:
+    from calibration.runs.sheet_fit import check_sheet_speed  # light: no MuJoCo before the GL backend is chosen
+
+    try:
+        return check_sheet_speed(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def _sheet_text(reenactment: Reenactment) -> str:
+    """The sheet's speed and where it came from (``calibration.runs.reenact.with_sheet_speed``)."""
+    speed, fit = reenactment.scenario.sheet_speed_mps, reenactment.sheet_fit
+    small = len(getattr(reenactment.scenario, "ball_too_small_s", ()))
+    if speed is None:
+        return "sheet: up and down in an instant"
+    text = f"sheet: slides at {speed:.3f} m/s ({reenactment.sheet_speed_source}"
+    if fit is not None:
+        text += (f" on {len(fit.frames)} frames next to its spans, {fit.tied_mps[0]:.3f}-{fit.tied_mps[1]:.3f} m/s "
+                 f"as good; mask area RMS {fit.score_px2 ** 0.5:.1f} px, instant {fit.instant_score_px2 ** 0.5:.1f} px")
+    text += ")"
+    if small:
+        text += (f"; in an instant over {small} of the {len(reenactment.scenario.sheet_raised_s)} spans, where the "
+                 "car's mask kept a ball too small to count (Eq. 12), not the sheet")
+    return text
 
 
 def _controller_spec(text: Optional[str]) -> Optional[str]:
@@ -100,12 +129,17 @@ def _reenact(args: argparse.Namespace) -> int:
                                     leader_path_csv=args.leader_path, seed=args.seed,
                                     range_scale_given=args.range_scale, video=args.video,
                                     progress=not args.quiet and sys.stderr.isatty(),
-                                    controller=_controller_spec(args.controller))
+                                    controller=_controller_spec(args.controller), sheet_speed=args.sheet_speed,
+                                    pair_lag_s=args.pair_lag)
     s = summary(reenactment, compared)
     print(f"{args.run_dir}: re-enacted with {s['params']} (filter {'on' if s['kalman'] else 'off'}), physics "
           f"{s['physics']}, truck path from the {s['leader_path']}, seed {s['seed']}")
     if reenactment.range_scale is not None:
         print(f"ball placed at the logged range x {_scale_text(reenactment.range_scale)}")
+    if s["pair_lag_s"]:
+        print(f"frames in pairs: the second captured {s['pair_lag_s']:g} s before its logged time")
+    if reenactment.scenario.sheet_raised_s:
+        print(_sheet_text(reenactment))
     print(f"visibility agrees on {100 * s['visibility_agreement']:.1f} % of {s['frames']} frames; "
           f"both see the ball in {s['both_visible_frames']}")
     print(f"blind spans: real {_span_text(s['real_blind_spans'])}; twin {_span_text(s['twin_blind_spans'])}")
@@ -255,6 +289,13 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
                                                         "(default: measured on the run's frames, "
                                                         "calibration/runs/ball_disc.py)")
     cmd.add_argument("--video", action="store_true", help="also write reenact.mp4 (real | twin | mask | logs)")
+    cmd.add_argument("--sheet-speed", type=_sheet_speed, default="auto",
+                     help="the sheet's edge across the line of sight: auto (fitted to the mask areas next to the "
+                          "blind spans, calibration/runs/sheet_fit.py; a twin-made run's own), instant, or m/s")
+    cmd.add_argument("--pair-lag", type=float, help="frames delivered in pairs: the second of a pair is this much "
+                                                     "older than its logged time, s (CameraConfig.pair_lag_s; the "
+                                                     "2019 frames fit 0.03-0.05 open loop; default: the run's own, "
+                                                     "0 for a 2019 log)")
     cmd.add_argument("--seeds", type=_seed_runs, help="instead: N closed-loop runs with the filter on and N with it "
                                                       f"off (N at most {MAX_SEED_RUNS}), on the camera's own clock; "
                                                       "claims.csv and claims.md")

@@ -105,6 +105,27 @@ def test_the_range_scale_given_places_the_ball_at_that_multiple_of_the_logged_ra
         prepare(ltk, range_scale_given=1.0, leader_path_csv="given.csv")
 
 
+def test_with_a_pair_lag_the_truck_path_and_the_sheet_are_keyed_at_the_capture_times(real_runs):
+    from calibration.runs.reenact import prepare
+    from calibration.runs.replay_duties import increasing_times_s
+    from twin.sim.onboard_camera import paired_capture_times
+
+    run = real_runs / "sporadicObscurationNoKalman"
+    logged, _ = prepare(run)
+    lagged, _ = prepare(run, pair_lag_s=0.05)
+    t = np.asarray(logged.frame_times_s)
+    assert logged.camera.pair_lag_s == 0.0 and lagged.camera.pair_lag_s == 0.05
+    assert np.array_equal(logged.scenario.leader_path.t_s, t)  # a 2019 log: no lag unless asked
+    capture = increasing_times_s(paired_capture_times(t, 0.05))
+    assert np.sum(capture < t) >= 20  # the 2019 frames come in pairs: about every second one is older
+    assert np.array_equal(lagged.scenario.leader_path.t_s, capture) and np.array_equal(lagged.capture_times_s, capture)
+    # each span runs from its first blind frame's capture to the first seen frame's capture
+    visible = np.asarray(logged.run.log["visible"], bool)
+    for (start, end), (start0, end0) in zip(lagged.scenario.sheet_raised_s, logged.scenario.sheet_raised_s):
+        first, after = np.flatnonzero(t == start0)[0], np.flatnonzero(t == end0)[0]
+        assert (start, end) == (capture[first], capture[after]) and not visible[first] and visible[after]
+
+
 def test_the_2019_obscuration_gets_the_sheet_over_its_blind_spans(real_runs, tmp_path):
     reenactment, compared = reenact(real_runs / "sporadicObscurationNoKalman", tmp_path / "sp")
     assert not reenactment.params.tracker.enabled  # the log says the filter was off
@@ -117,6 +138,7 @@ def test_the_2019_obscuration_gets_the_sheet_over_its_blind_spans(real_runs, tmp
     (["reenact", "{runs}/leftTurnKalman", "--seed", "-1"], "--seed"),
     (["reenact", "{runs}/leftTurnKalman", "--leader-path", "{tmp}/none.csv", "--out", "{tmp}/o"], "none.csv"),
     (["reenact", "{runs}/leftTurnKalman", "--range-scale", "nan", "--out", "{tmp}/o"], "range scale: must be in"),
+    (["reenact", "{runs}/leftTurnKalman", "--pair-lag", "-0.05", "--out", "{tmp}/o"], "pair_lag_s: must be in"),
 ])
 def test_bad_input_is_one_line(real_runs, tmp_path, capsys, argv, message):
     argv = [a.format(tmp=tmp_path, runs=real_runs) for a in argv]

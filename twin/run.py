@@ -3,7 +3,9 @@
 Per frame: the physics (steps of the model's timestep, 2 ms) runs to the frame's capture time and the leader's
 driver covers the same time; the truck and the sheet, which touch nothing, are put in
 place; the camera renders the frame; ``Follower.step`` turns it into duties, which
-reach the motors ``CameraConfig.latency_s`` later through the twin's command queue.
+reach the motors ``CameraConfig.latency_s`` later through the twin's command queue. A frame delivered in a
+pair (``CameraConfig.pair_lag_s``) is rendered at its capture time; the controller gets it, with its clock,
+and its duties go out, at its delivery time.
 Each frame gives one telemetry row: the controller's columns plus the ground truth.
 
 ``run`` writes the run folder, which ``controller.runfolder`` locks and marks incomplete until
@@ -44,6 +46,9 @@ from twin.sim.world import WorldOptions
 TRUTH_COLUMNS = ("true_range_m", "true_angle_deg", "follower_x_m", "follower_y_m", "follower_yaw_deg",
                  "leader_x_m", "leader_y_m", "leader_yaw_deg", "sheet_raised")
 """Ground truth written after the controller's columns, at each frame's capture time."""
+PAIR_COLUMNS = ("capture_t_s",)
+"""A run with paired frames (``CameraConfig.pair_lag_s``) has them after the truth: when each frame was captured
+(``t_s`` is its delivery)."""
 RUN_OUTPUTS = ("telemetry.csv", "summary.json", "params.toml", "frames.npz", "range_angle.png", "run.mp4",
                "index.html")
 """Every file a run writes into its folder: a rerun clears them all first, and no other file."""
@@ -106,7 +111,8 @@ class RunConfig:
     @property
     def telemetry_extra_columns(self) -> tuple[str, ...]:
         """The columns after the controller's: the truth, and the faults' when there are any."""
-        return TRUTH_COLUMNS + (FAULT_COLUMNS if self.run_faults.active else ())
+        return (TRUTH_COLUMNS + (PAIR_COLUMNS if self.camera.pair_lag_s else ())
+                + (FAULT_COLUMNS if self.run_faults.active else ()))
 
 
 @dataclass
@@ -145,13 +151,17 @@ class ClosedLoop:
         self.faults = (FaultInjector(config.run_faults, np.random.default_rng(fault_seed), config.camera.latency_s,
                                      self.physics.numeric("follower/battery_emf_v"))
                        if config.run_faults.active else None)
-        self.clock = (LoggedClock(config.frame_times_s) if config.frame_times_s is not None
-                      else FrameClock(config.camera.rate_hz, config.camera.jitter_s, np.random.default_rng(clock_seed)))
+        lag_s = config.camera.pair_lag_s
+        self.clock = (LoggedClock(config.frame_times_s, lag_s) if config.frame_times_s is not None
+                      else FrameClock(config.camera.rate_hz, config.camera.jitter_s, np.random.default_rng(clock_seed),
+                                      lag_s))
         self.camera = OnboardCamera(self.physics.model.ptr, config.camera, np.random.default_rng(noise_seed))
         self.timestep_s = float(self.physics.model.opt.timestep)
         self.duration_s = config.run_duration_s
         self.step_index = 0
         self.t_prev_s = 0.0
+        self._captured_truth: Optional[dict] = None
+        self._capture_t_s = 0.0
 
     @property
     def t_s(self) -> float:
@@ -164,33 +174,51 @@ class ClosedLoop:
         physics.advance(n)
         self.step_index = step
         physics.place_leader(self.driver.pose)
+        moving = scenario.sheet_speed_mps is not None
         raised = scenario.sheet_raised(self.t_s)
-        if raised:  # the sheet goes where the camera and the ball are now
+        if raised or moving:  # the sheet goes where the camera and the ball are now
             physics.sync_kinematics()
-        physics.hold_sheet(raised)
+        if moving:  # sliding across the line of sight (Scenario.sheet_edge_m)
+            physics.slide_sheet(scenario, self.t_s)
+        else:
+            physics.hold_sheet(raised)
         physics.sync_kinematics()
 
     def next_capture_s(self) -> float:
-        """The capture time of the next frame the camera delivers."""
+        """The capture time of the next frame the camera delivers (its delivery time: ``delivered_s``)."""
         if self.faults is None:
             return self.clock.next_s()
         return self.faults.next_capture_s(self.clock.next_s, self.duration_s)
 
-    def capture(self, t_capture_s: float) -> tuple[float, np.ndarray]:
-        """Run to ``t_capture_s`` and render the frame: (its time on the physics' clock, the frame)."""
+    @property
+    def delivered_s(self) -> float:
+        """When the frame of the last ``next_capture_s`` reaches the controller: its capture time, or later
+        for the second frame of a pair (``CameraConfig.pair_lag_s``)."""
+        return self.clock.delivered_s
+
+    def capture(self, t_capture_s: float, t_delivered_s: Optional[float] = None) -> tuple[float, np.ndarray]:
+        """Run to ``t_capture_s``, render the frame and take the truth, run on to ``t_delivered_s`` (when later):
+        (the delivery time on the physics' clock, the frame)."""
         self._advance_to(round(t_capture_s / self.timestep_s))
         t_s = self.t_s
         image = self.camera.capture(self.physics.data.ptr, t_s - self.t_prev_s)
-        self.t_prev_s = t_s
-        return t_s, image
+        self.t_prev_s = self._capture_t_s = t_s
+        self._captured_truth = None
+        if t_delivered_s is not None and round(t_delivered_s / self.timestep_s) > self.step_index:
+            self._captured_truth = self._truth(t_s)  # a paired frame's truth is its capture's, as every frame's
+            self._advance_to(round(t_delivered_s / self.timestep_s))
+        return self.t_s, image
 
     def act(self, t_s: float, duty_left: float, duty_right: float) -> dict:
-        """The frame's duties to the motors (through the faults, ``CameraConfig.latency_s`` later); the truth."""
+        """The frame's duties to the motors (through the faults, ``CameraConfig.latency_s`` after its delivery
+        ``t_s``); the truth at its capture."""
         duties = (duty_left, duty_right)
         if self.faults is not None:
             duties = self.faults.command(self.physics, t_s, *duties)
         self.physics.set_duties(*duties)
-        return self._truth(t_s)
+        truth, self._captured_truth = self._captured_truth or self._truth(t_s), None
+        paired = {"capture_t_s": self._capture_t_s} if self.config.camera.pair_lag_s else {}
+        return {**truth, **paired, **(self.faults.row() if self.faults is not None else {})}
 
     def _truth(self, t_s: float) -> dict:
         range_m, angle_deg = self.physics.true_range_angle()
@@ -199,8 +227,8 @@ class ClosedLoop:
             "true_range_m": range_m, "true_angle_deg": angle_deg,
             "follower_x_m": follower.x_m, "follower_y_m": follower.y_m, "follower_yaw_deg": follower.yaw_deg,
             "leader_x_m": leader.x_m, "leader_y_m": leader.y_m, "leader_yaw_deg": leader.yaw_deg,
-            "sheet_raised": self.config.scenario.sheet_raised(t_s),
-            **(self.faults.row() if self.faults is not None else {}),
+            "sheet_raised": (self.config.scenario.sheet_raised(t_s) if self.config.scenario.sheet_speed_mps is None
+                             else self.physics.sheet_raised()),  # a moving sheet: in front of part of the ball
         }
 
     def close(self) -> None:
@@ -310,11 +338,13 @@ class Episode:
         """Time since the last frame that showed the ball (since the first frame, before any)."""
 
     def next_frame(self) -> Optional[tuple[float, np.ndarray]]:
-        """The next frame's (capture time, image), or None when the run is over."""
+        """The next frame's (delivery time, image), or None when the run is over (the delivery time is the
+        capture time, except for the second frame of a pair: ``CameraConfig.pair_lag_s``)."""
         if self.safe.fault is not None:
             return None
         t_capture_s = self.loop.next_capture_s()
-        return None if t_capture_s > self.duration_s else self.loop.capture(t_capture_s)
+        t_delivered_s = self.loop.delivered_s
+        return None if t_delivered_s > self.duration_s else self.loop.capture(t_capture_s, t_delivered_s)
 
     def respond(self, t_s: float, image: np.ndarray) -> tuple[Command, dict]:
         """The controller's step on the frame, its duties sent, the row recorded: (command, truth)."""
@@ -384,6 +414,8 @@ def _summary(config: RunConfig, columns: dict[str, np.ndarray], wall_s: float) -
         "camera_hz": config.camera.rate_hz,
         "latency_s": config.camera.latency_s,
         "jitter_s": config.camera.jitter_s,
+        **({"pair_lag_s": config.camera.pair_lag_s} if config.camera.pair_lag_s else {}),
+        **({"sheet_speed_mps": config.scenario.sheet_speed_mps} if config.scenario.sheet_speed_mps is not None else {}),
         "preset": config.preset_name,
         "params_file": None if config.params_path is None else str(Path(config.params_path).resolve()),
         "twin_physics": "params file" if config.chassis is not None else "model",

@@ -12,10 +12,20 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from calibration.runs.ball_disc import RangeScale, range_scale
+from calibration.runs.ball_disc import BALL_DIAMETER_M, RangeScale, range_scale
 from calibration.runs.leader_path_rebuild import reconstruct
 from calibration.runs.log_compare import Comparison, compare_logs
-from calibration.runs.replay_duties import START, TwinDrive, drive_logged_duties
+from calibration.runs.replay_duties import START, TwinDrive, drive_logged_duties, increasing_times_s
+from calibration.runs.sheet_fit import (
+    SheetFit,
+    SheetSpeed,
+    check_sheet_speed,
+    edge_frames,
+    fit_sheet_speed,
+    mask_px,
+    seen_area_px,
+    too_small_spans,
+)
 from controller.params import Params, PerceptionParams
 from controller.replay import DEFAULT_PRESET
 from controller.runlog import PARAMS_NAME, RecordedRun, load_run
@@ -28,11 +38,40 @@ from twin.sim.chassis_params import ChassisParams
 from twin.sim.command_params import command_params
 from twin.sim.leader_path_file import LeaderPath, read_leader_path
 from twin.sim.limits import MAX_SEED_RUNS
+from twin.sim.onboard_camera import paired_capture_times
 from twin.sim.physics import Pose2D
 from twin.sim.world import camera_and_ball_offsets_m
 from twin.viz.run_outputs import run_and_write
 
 SUMMARY_NAME = "summary.json"
+
+
+@dataclass(frozen=True)
+class ReenactedScenario(Scenario):
+    """A re-enacted run's scenario: its blind spans, the moving sheet (``sheet_speed_mps``) only over those the
+    frames show as the sheet."""
+
+    ball_too_small_s: tuple[tuple[float, float], ...] = ()
+    """Spans of ``sheet_raised_s`` whose every frame kept part of the ball's mask under Eq. 12's minimum size: the
+    ball too small for the car, not the sheet (``sheet_fit.too_small_spans``). The twin's far ball is larger (9-12 px
+    against 4), so the sheet stands in there as the re-enactment did before: centred, up and down in an instant."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not set(self.ball_too_small_s) <= set(self.sheet_raised_s):
+            raise ValueError(f"{self.name}: ball_too_small_s must be spans of sheet_raised_s")
+
+    def sheet_edge_m(self, t_s: float, reach_m: float, half_width_m: float) -> Optional[float]:
+        """``Scenario.sheet_edge_m`` over the sheet's spans; centred (``-half_width_m``) inside a too-small one."""
+        if any(start <= t_s < end for start, end in self.ball_too_small_s):
+            return -half_width_m
+        return Scenario.sheet_edge_m(replace(self, sheet_raised_s=self.sheet_spans_s, ball_too_small_s=()), t_s,
+                                     reach_m, half_width_m)
+
+    @property
+    def sheet_spans_s(self) -> tuple[tuple[float, float], ...]:
+        """The spans the moving sheet covers: ``sheet_raised_s`` but the too-small ones."""
+        return tuple(span for span in self.sheet_raised_s if span not in self.ball_too_small_s)
 
 
 @dataclass(frozen=True)
@@ -50,10 +89,26 @@ class Reenactment:
     """``truth`` (a twin-made run), ``file`` (a given leader_path.csv) or ``log`` (rebuilt from the log)."""
     range_scale: Optional[RangeScale] = None
     """What the logged ranges were multiplied by to place the ball (a path rebuilt from the log only)."""
+    sheet_speed_source: str = "instant"
+    """Where ``scenario.sheet_speed_mps`` came from: ``instant`` (None), ``given``, ``fitted`` (``sheet_fit``), or
+    ``the run's scenario`` (a twin-made run's own)."""
+    sheet_fit: Optional[SheetFit] = None
 
     @property
     def frame_times_s(self) -> tuple[float, ...]:
         return tuple(float(t) for t in self.run.log["t_s"])
+
+    @property
+    def capture_times_s(self) -> np.ndarray:
+        """When the twin captures each frame: the logged time, earlier for the second of a pair
+        (``CameraConfig.pair_lag_s``, ``twin.sim.onboard_camera.LoggedClock``), ties moved apart."""
+        return increasing_times_s(paired_capture_times(self.frame_times_s, self.camera.pair_lag_s))
+
+    @property
+    def sheet_spans_s(self) -> tuple[tuple[float, float], ...]:
+        """The spans a moving sheet slides over (``ReenactedScenario``: not those the ball was too small on)."""
+        scenario = self.scenario
+        return scenario.sheet_spans_s if isinstance(scenario, ReenactedScenario) else scenario.sheet_raised_s
 
 
 def _twin_summary(run: RecordedRun) -> Optional[dict]:
@@ -83,7 +138,7 @@ def _camera(summary: Optional[dict]) -> CameraConfig:
     if summary is None:
         return camera
     changes = {key: float(summary[name]) for key, name in (("latency_s", "latency_s"), ("jitter_s", "jitter_s"),
-                                                            ("rate_hz", "camera_hz"))
+                                                            ("rate_hz", "camera_hz"), ("pair_lag_s", "pair_lag_s"))
                if isinstance(summary.get(name), (int, float))}
     return replace(camera, **changes)
 
@@ -118,9 +173,10 @@ def obscured_spans(t_s: np.ndarray, visible: np.ndarray, angle_deg: np.ndarray,
     return tuple(spans)
 
 
-def _truth_path(run: RecordedRun) -> LeaderPath:
+def _truth_path(run: RecordedRun, t_s: np.ndarray) -> LeaderPath:
+    """A twin-made run's truck, from its truth columns taken at ``t_s`` (its frames' capture times)."""
     log = run.log
-    return LeaderPath(np.asarray(log["t_s"], float), np.asarray(log["leader_x_m"], float),
+    return LeaderPath(increasing_times_s(t_s), np.asarray(log["leader_x_m"], float),
                       np.asarray(log["leader_y_m"], float), np.asarray(log["leader_yaw_deg"], float),
                       np.ones(run.n_frames, bool))
 
@@ -137,6 +193,16 @@ def _raised_spans(t_s: np.ndarray, raised: np.ndarray) -> tuple[tuple[float, flo
     """A twin run's own sheet: up from each raised frame's time to the next frame's."""
     ends = np.append(t_s[1:], math.nextafter(float(t_s[-1]), math.inf))
     return tuple((float(a), float(b)) for a, b, up in zip(t_s, ends, raised) if up)
+
+
+def _moving_sheet(summary: dict) -> Optional[Scenario]:
+    """A twin-made run's scenario when its sheet moved (``sheet_speed_mps``): its spans and speed, which its
+    ``sheet_raised`` column (the sheet in front of part of the ball) cannot give back; else None."""
+    try:
+        scenario = get_scenario(str(summary.get("scenario")))
+    except ValueError:
+        return None
+    return scenario if scenario.sheet_speed_mps is not None and scenario.sheet_raised_s else None
 
 
 RANGE_SCALE_BOUNDS = (0.1, 10.0)
@@ -168,11 +234,14 @@ def _covering_path(leader_path_csv: str | Path, t_s: np.ndarray) -> LeaderPath:
 
 
 def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_name: Optional[str] = None,
-            leader_path_csv: Optional[str] = None, seed: Optional[int] = None, range_scale_given: Optional[float] = None
+            leader_path_csv: Optional[str] = None, seed: Optional[int] = None,
+            range_scale_given: Optional[float] = None, pair_lag_s: Optional[float] = None
             ) -> tuple[Reenactment, Optional[TwinDrive]]:
     """The re-enactment of a run folder, and the open-loop drive through its duties that placed its
     sightings (None for a twin-made run, whose path is its truth). A path rebuilt from the log puts the
-    ball at the logged range times ``logged_range_scale`` (``range_scale_given``, else the frames')."""
+    ball at the logged range times ``logged_range_scale`` (``range_scale_given``, else the frames').
+    ``pair_lag_s``: the second frame of a pair is this much older than its logged time (``CameraConfig.pair_lag_s``;
+    None: the run's own, 0 for a 2019 log); the path, the sheet and the hidden frames are keyed at the captures."""
     run = load_run(run_dir)
     t_s = np.asarray(run.log["t_s"], float)
     if run.n_frames < 2 or not np.all(np.isfinite(t_s)) or t_s[0] < 0 or np.any(np.diff(t_s) <= 0):
@@ -181,9 +250,13 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
     drive = None
     params, params_source, physics = _settings(run, params_file, preset_name)
     camera = _camera(summary)
+    if pair_lag_s is not None:
+        camera = replace(camera, pair_lag_s=pair_lag_s)  # CameraConfig refuses a bad value in one line
     visible = np.asarray(run.log["visible"], bool)
     start = START
     scale = None
+    sheet_speed = None
+    too_small: tuple[tuple[float, float], ...] = ()
     if range_scale_given is not None:
         low, high = RANGE_SCALE_BOUNDS
         if not low <= range_scale_given <= high:  # NaN fails too
@@ -192,35 +265,89 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
             raise ValueError("range scale: only a truck path rebuilt from the log takes it (not a twin-made run's "
                              "own truth, nor --leader-path)")
     if summary is not None and leader_path_csv is None:
-        path, path_source = _truth_path(run), "truth"
+        capture_s = np.asarray(run.log["capture_t_s"], float) if "capture_t_s" in run.log else t_s
+        path, path_source = _truth_path(run, capture_s), "truth"
         start = _recorded_start(summary)
-        sheet = _raised_spans(t_s, np.asarray(run.log["sheet_raised"], bool)) if "sheet_raised" in run.log else ()
+        sheet = (_raised_spans(capture_s, np.asarray(run.log["sheet_raised"], bool)) if "sheet_raised" in run.log
+                 else ())
+        own = _moving_sheet(summary)
+        if own is not None:
+            sheet, sheet_speed = own.sheet_raised_s, own.sheet_speed_mps
     else:
         drive = drive_logged_duties(t_s, np.asarray(run.log["duty_left"], float),
                                     np.asarray(run.log["duty_right"], float), physics=physics, camera=camera,
                                     render=False)
+        capture_s = increasing_times_s(drive.capture_s)  # the logged times when the lag is 0
         yaw = drive.yaw_deg
         ahead = ball_ahead_m()
         range_m = np.asarray(run.log.get("range_m", np.full(run.n_frames, np.nan)), float)
         angle_deg = np.asarray(run.log.get("angle_deg", np.full(run.n_frames, np.nan)), float)
-        sheet = obscured_spans(t_s, visible, angle_deg, params.perception)
+        sheet = obscured_spans(capture_s, visible, angle_deg, params.perception)
+        if run.mask is not None:
+            too_small = too_small_spans(capture_s, sheet, mask_px(run.mask))
         if leader_path_csv is not None:
             path, path_source = _covering_path(leader_path_csv, t_s), "file"
         else:
-            hidden = np.array([any(a <= t < b for a, b in sheet) for t in t_s], bool)
+            hidden = np.array([any(a <= t < b for a, b in sheet) for t in capture_s], bool)
             scale = logged_range_scale(run, range_m, params.perception, range_scale_given)
-            path = reconstruct(t_s, drive.camera_x_m, drive.camera_y_m, yaw, visible, scale.scale * range_m, angle_deg,
-                               ahead,
-                               view_deg=image_azimuths_deg(params.perception), hidden=hidden)
+            path = reconstruct(capture_s, drive.camera_x_m, drive.camera_y_m, yaw, visible, scale.scale * range_m,
+                               angle_deg, ahead, view_deg=image_azimuths_deg(params.perception), hidden=hidden,
+                               ball_diameter_m=BALL_DIAMETER_M[params.perception.color])
             path_source = "log"
     first = path.pose_at(0.0)
-    scenario = Scenario(
+    scenario = ReenactedScenario(
         name=f"reenact-{run.path.name}", description=f"re-enactment of {run.path}",
         duration_s=float(t_s[-1]), leader_start=Pose2D(*first), segments=(), sheet_raised_s=sheet,
-        leader_path=path, start=start)
+        leader_path=path, start=start, sheet_speed_mps=sheet_speed, ball_too_small_s=too_small)
     if seed is None:
         seed = int(summary.get("seed", 0)) if summary is not None else 0
-    return Reenactment(run, scenario, params, params_source, physics, camera, seed, path_source, scale), drive
+    return Reenactment(run, scenario, params, params_source, physics, camera, seed, path_source, scale,
+                       "instant" if sheet_speed is None else "the run's scenario"), drive
+
+
+def area_column(log: dict) -> Optional[np.ndarray]:
+    """The mask area each frame was seen with (0 where not seen), or None for a log without areas."""
+    if "area_px" not in log or "visible" not in log:
+        return None
+    return seen_area_px(log["visible"], log["area_px"])
+
+
+def fit_reenactment_sheet(reenactment: Reenactment, controller: Optional[str] = None) -> SheetFit:
+    """The sheet's speed whose closed-loop re-enactments match the run's mask areas best on the frames next to
+    its sheet spans (``calibration.runs.sheet_fit``)."""
+    real = area_column(reenactment.run.log)
+    if real is None:
+        raise ValueError(f"{reenactment.run.path}: the log has no area_px column to fit the sheet's speed on")
+
+    def twin_area(speed: Optional[float]) -> np.ndarray:
+        moved = replace(reenactment, scenario=replace(reenactment.scenario, sheet_speed_mps=speed))
+        columns = run(run_config(moved, save_frames=False, controller=controller)).columns
+        return seen_area_px(columns["visible"], columns["area_px"])
+
+    frames = edge_frames(reenactment.capture_times_s, reenactment.sheet_spans_s)  # not the too-small spans
+    return fit_sheet_speed(twin_area, real, frames)
+
+
+def with_sheet_speed(reenactment: Reenactment, choice: SheetSpeed = "auto",
+                     controller: Optional[str] = None) -> Reenactment:
+    """The re-enactment with its sheet's speed: ``instant``, the m/s given, or ``auto``: fitted for a run
+    whose spans come from its blind frames (``fit_reenactment_sheet``; instant when the log has no mask
+    areas, or no span is the sheet: ``ReenactedScenario.ball_too_small_s``), the run's own for a twin-made one."""
+    choice = check_sheet_speed(choice)
+    scenario = reenactment.scenario
+    if not scenario.sheet_raised_s or (choice == "auto" and reenactment.path_source == "truth"):
+        return reenactment
+    if choice == "auto" and (area_column(reenactment.run.log) is None or not reenactment.sheet_spans_s):
+        choice = "instant"
+    if choice == "instant":
+        return replace(reenactment, scenario=replace(scenario, sheet_speed_mps=None), sheet_speed_source="instant",
+                       sheet_fit=None)
+    if choice == "auto":
+        fit = fit_reenactment_sheet(reenactment, controller)
+        return replace(reenactment, scenario=replace(scenario, sheet_speed_mps=fit.speed_mps),
+                       sheet_speed_source="fitted", sheet_fit=fit)
+    return replace(reenactment, scenario=replace(scenario, sheet_speed_mps=float(choice)), sheet_speed_source="given",
+                   sheet_fit=None)
 
 
 def comparison(reenactment: Reenactment, twin_columns: dict[str, np.ndarray]) -> Comparison:
@@ -258,6 +385,11 @@ def summary(reenactment: Reenactment, compared: Comparison) -> dict:
         "range_scale_source": None if reenactment.range_scale is None else reenactment.range_scale.source,
         "range_scale_frames": None if reenactment.range_scale is None else reenactment.range_scale.frames,
         "sheet_raised_s": [list(span) for span in reenactment.scenario.sheet_raised_s],
+        "ball_too_small_s": [list(span) for span in getattr(reenactment.scenario, "ball_too_small_s", ())],
+        "pair_lag_s": reenactment.camera.pair_lag_s,
+        "sheet_speed_mps": reenactment.scenario.sheet_speed_mps,
+        "sheet_speed_source": reenactment.sheet_speed_source,
+        **(reenactment.sheet_fit.summary() if reenactment.sheet_fit is not None else {}),
         **numbers,
         "first_blind_start_difference_s": (twin_blind[0][0] - real_blind[0][0] if real_blind and twin_blind else None),
         "first_blind_length_difference_s": ((twin_blind[0][1] - twin_blind[0][0])
@@ -269,14 +401,18 @@ def summary(reenactment: Reenactment, compared: Comparison) -> dict:
 def reenact(run_dir: str | Path, out_dir: str | Path, *, params_file: Optional[str] = None,
             preset_name: Optional[str] = None, leader_path_csv: Optional[str] = None, seed: Optional[int] = None,
             range_scale_given: Optional[float] = None, video: bool = False, progress: bool = False,
-            controller: Optional[str] = None) -> tuple[Reenactment, Comparison]:
-    """Re-enact ``run_dir`` into ``out_dir``: the twin's run in ``out_dir/twin``, the comparison beside it."""
+            controller: Optional[str] = None, sheet_speed: SheetSpeed = "auto", pair_lag_s: Optional[float] = None
+            ) -> tuple[Reenactment, Comparison]:
+    """Re-enact ``run_dir`` into ``out_dir``: the twin's run in ``out_dir/twin``, the comparison beside it
+    (the sheet's speed: ``with_sheet_speed``; the pair lag: ``prepare``)."""
     from controller.runfolder import RunFolder
     from twin.viz.page import PAGE_NAME, write_page
     from twin.viz.plots import save_figure
 
     reenactment, drive = prepare(run_dir, params_file=params_file, preset_name=preset_name,
-                                 leader_path_csv=leader_path_csv, seed=seed, range_scale_given=range_scale_given)
+                                 leader_path_csv=leader_path_csv, seed=seed, range_scale_given=range_scale_given,
+                                 pair_lag_s=pair_lag_s)
+    reenactment = with_sheet_speed(reenactment, sheet_speed, controller)
     out_dir = Path(out_dir)
     with RunFolder(out_dir, clears=OUTPUTS) as folder:
         result = run_and_write(run_config(reenactment, save_frames=video, controller=controller),

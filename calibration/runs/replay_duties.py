@@ -60,6 +60,8 @@ class TwinDrive:
     """The onboard camera's position on the floor (ahead of the chassis origin)."""
     bumped: np.ndarray
     """The bumper touched the room at the frame."""
+    capture_s: np.ndarray = field(default_factory=lambda: np.empty(0))
+    """When each frame was captured (its pose taken): its logged time, or earlier for the second of a pair."""
 
 
 def drive_logged_duties(t_s: np.ndarray, duty_left: np.ndarray, duty_right: np.ndarray, *,
@@ -110,7 +112,20 @@ def drive_logged_duties(t_s: np.ndarray, duty_left: np.ndarray, duty_right: np.n
     finally:
         if onboard is not None:
             onboard.close()
-    return TwinDrive(frames, np.rad2deg(np.unwrap(np.deg2rad(yaw))), gyro, x, y, camera_x, camera_y, bumped)
+    return TwinDrive(frames, np.rad2deg(np.unwrap(np.deg2rad(yaw))), gyro, x, y, camera_x, camera_y, bumped, capture_s)
+
+
+TIE_S = 1e-6
+"""A capture at its predecessor's time (the second of a pair after a logged interval no longer than the pair lag)
+is keyed this much later where times must increase (a leader path's rows); the physics steps 2 ms."""
+
+
+def increasing_times_s(times_s: np.ndarray) -> np.ndarray:
+    """``times_s`` (never going back) with each time that equals its predecessor moved ``TIE_S`` after it."""
+    times = np.array(times_s, dtype=float)
+    for i in range(1, len(times)):
+        times[i] = max(times[i], times[i - 1] + TIE_S)
+    return times
 
 
 def _advance_to(twin: TwinPhysics, step: int, target: int) -> int:

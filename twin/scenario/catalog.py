@@ -13,6 +13,12 @@ from twin.scenario.scenario_files import SCENARIO_DIR, folder_scenarios, read_sc
 from twin.scenario.scenario_types import Scenario, Segment
 from twin.sim.pose import Pose2D
 
+SHEET_SPEED_2019_MPS = 0.38
+"""The sheet's edge across the line of sight, m/s, fitted to the 2019 obscuration run (``twin reenact
+data/real_runs/sporadicObscurationNoKalman``, ``--sheet-speed auto``, 2026-12-24: 0.378, 0.378-0.400 as good, on the
+mask areas of the 29 frames next to its 5 blind spans, ``calibration.runs.sheet_fit``; the same on its two sheet spans
+alone). It times the partial covers at the logged frame times, with the ball hidden from each span's first frame."""
+
 INVENTED: dict[str, Scenario] = {
     s.name: s
     for s in (
@@ -37,6 +43,7 @@ INVENTED: dict[str, Scenario] = {
             leader_start=Pose2D(-1.7, 0.6, 0.0),
             segments=(Segment(9.0, 0.25),),
             sheet_raised_s=((2.0, 3.0), (4.5, 5.4), (6.8, 7.8)),
+            sheet_speed_mps=SHEET_SPEED_2019_MPS,
         ),
         Scenario(
             name="straight",

@@ -8,6 +8,7 @@ rebuilds them from a run folder or an overhead calibration; ``calibration.runs.s
     source = "run leftTurnKalman"          # where the numbers came from
     duration_s = 8.83
     sheet_raised_s = [[1.59, 2.2]]         # (from, to) of the black sheet, s; optional
+    sheet_speed_mps = 0.5                  # its edge slides across the line of sight; optional: instant
     leader_path = "left-turn-2019.leader_path.csv"   # the truck moves along it (twin.sim.leader_path_file) ...
 
     [follower_start]                       # optional: default behind the leader
@@ -37,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from controller.tomlfile import brief, load_toml, toml_comment, toml_value
-from twin.scenario.scenario_types import Scenario, Segment
+from twin.scenario.scenario_types import Scenario, Segment, check_sheet_speed_mps
 from twin.sim.leader_path_file import MAX_TRUCK_SPEED_MPS, read_leader_path
 from twin.sim.limits import check_duration_s
 from twin.sim.pose import Pose2D
@@ -47,8 +48,8 @@ SCENARIO_DIR = Path(__file__).with_name("scenario_data")
 """The package's scenario files (package data): the 2019 runs', rebuilt by ``make scenarios``."""
 PATH_SUFFIX = ".leader_path.csv"
 """A scenario's truck path: ``NAME.leader_path.csv`` beside ``NAME.toml``."""
-_KEYS = {"name", "description", "source", "duration_s", "sheet_raised_s", "leader_path", "follower_start",
-         "leader_start", "segment"}
+_KEYS = {"name", "description", "source", "duration_s", "sheet_raised_s", "sheet_speed_mps", "leader_path",
+         "follower_start", "leader_start", "segment"}
 _POSE_KEYS = ("x_m", "y_m", "yaw_deg")
 _SEGMENT_KEYS = ("duration_s", "speed_mps", "turn_radius_m")
 
@@ -139,6 +140,8 @@ def read_scenario(path: str | Path) -> Scenario:
         return Scenario(name=name, description=_text(tables, "description"), duration_s=duration,
                         leader_start=leader_start, segments=segments,
                         sheet_raised_s=_spans(tables.get("sheet_raised_s", []), duration),
+                        sheet_speed_mps=(check_sheet_speed_mps(tables["sheet_speed_mps"])
+                                         if "sheet_speed_mps" in tables else None),
                         leader_path=leader_path, start=start, source=_text(tables, "source") or None)
 
     return load_toml(path, build, "scenario")
@@ -180,6 +183,8 @@ def write_scenario(scenario: Scenario, folder: str | Path, header: str) -> Path:
     if scenario.sheet_raised_s:
         pairs = ", ".join(f"[{toml_value(float(a))}, {toml_value(float(b))}]" for a, b in scenario.sheet_raised_s)
         lines.append(f"sheet_raised_s = [{pairs}]")
+    if scenario.sheet_speed_mps is not None:
+        lines.append(f"sheet_speed_mps = {toml_value(float(scenario.sheet_speed_mps))}")
     if scenario.leader_path is not None:
         csv_name = scenario.name + PATH_SUFFIX
         scenario.leader_path.write_csv(folder / csv_name)

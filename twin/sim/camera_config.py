@@ -60,13 +60,16 @@ class CameraConfig:
     jitter_s: float = 0.02
     """Standard deviation of the frame interval (the recorded runs: 0.020 and 0.021 s)."""
     latency_s: float = 0.1
-    """Capture-to-command latency: the duties of a frame reach the motors this much later."""
+    """Delivery-to-motors latency: the duties of a frame reach the motors this much after the controller got
+    it (its logged time). Capture-to-command for every frame but the second of a pair, whose capture is
+    ``pair_lag_s`` more before its command."""
     pair_lag_s: float = 0.0
-    """Frames delivered in pairs: the second frame of a pair is this much older at its logged time than the
-    first (``onboard_camera.paired_capture_times``; 0: every frame's age is the same). The 2019 car's frames
-    fit 0.05 s: their single-frame shifts alternate small / large, about 2 / 15 px in a pivot, while their
-    logged intervals alternate 0.08 / 0.12 s. Used where frames are rendered at logged times (``twin
-    replay-duties``)."""
+    """Frames delivered in pairs: the second frame of a pair is this much older at its delivery (logged) time
+    than the first; the controller's clock (its dt, the telemetry's ``t_s``) and the command keep the delivery
+    time (``twin.run``). Logged times (``onboard_camera.paired_capture_times``): the frame after a shorter than
+    median interval; the camera's clock (``FrameClock``): every second frame. 0: every frame's age is the same.
+    The 2019 car's frames fit 0.03-0.05 s open loop (``twin replay-duties``): their single-frame shifts alternate
+    small / large, about 2 / 15 px in a pivot, while their logged intervals alternate 0.08 / 0.12 s."""
     width_px: int = FRAME_WIDTH_PX
     height_px: int = FRAME_HEIGHT_PX
     lens: str = MODEL_LENS

@@ -5,6 +5,7 @@ Why it works this way, and the numbers measured: ``docs/design-notes.md``, "twin
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Callable, Optional, Sequence
 
 import cv2
@@ -25,33 +26,64 @@ _GAMMA = 2.2
 
 
 class FrameClock:
-    """Capture times: intervals of 1/rate_hz plus Gaussian jitter, never shorter than half an interval."""
+    """Delivery times: intervals of 1/rate_hz plus Gaussian jitter, never shorter than half an interval.
 
-    def __init__(self, rate_hz: float, jitter_s: float, rng: np.random.Generator) -> None:
+    ``next_s`` gives the next frame's capture time and ``delivered_s`` its delivery time: the same, except with
+    ``pair_lag_s`` (``CameraConfig.pair_lag_s``) every second frame is the second of a pair, captured that much
+    before its delivery (never before the previous delivery).
+    """
+
+    def __init__(self, rate_hz: float, jitter_s: float, rng: np.random.Generator, pair_lag_s: float = 0.0) -> None:
         self.interval_s = 1.0 / rate_hz
         self.jitter_s = jitter_s
         self.rng = rng
+        self.pair_lag_s = check_pair_lag_s(pair_lag_s)
         self.t_s = 0.0
+        self.delivered_s = 0.0
+        self._frames = 0
 
     def next_s(self) -> float:
-        """The next capture time."""
+        """The next capture time (the frame's delivery time is ``delivered_s`` then)."""
         step = self.interval_s + self.jitter_s * self.rng.standard_normal()
+        previous_s = self.t_s
         self.t_s += max(step, 0.5 * self.interval_s)
+        self.delivered_s = self.t_s
+        self._frames += 1
+        if self.pair_lag_s and self._frames % 2 == 0:
+            return max(self.t_s - self.pair_lag_s, previous_s)
         return self.t_s
 
 
 class LoggedClock:
-    """Capture times read from a recorded run: each logged time once, then none (``inf``)."""
+    """Delivery times read from a recorded run: each logged time once, then none (``inf``).
 
-    def __init__(self, times_s: Sequence[float]) -> None:
+    ``next_s`` gives the frame's capture time, ``delivered_s`` its logged time: the same, except for the second
+    frame of a pair with ``pair_lag_s`` (``paired_capture_times``).
+    """
+
+    def __init__(self, times_s: Sequence[float], pair_lag_s: float = 0.0) -> None:
         times = np.asarray(times_s, dtype=float)
         if len(times) == 0 or not np.all(np.isfinite(times)) or times[0] < 0 or np.any(np.diff(times) <= 0):
             raise ValueError("frame times: must be finite, from 0 on and increasing")
-        self._times = iter(times.tolist())
+        self._frames = iter(zip(paired_capture_times(times, pair_lag_s).tolist(), times.tolist()))
+        self.delivered_s = 0.0
 
     def next_s(self) -> float:
-        """The next logged capture time; ``inf`` after the last."""
-        return next(self._times, math.inf)
+        """The next frame's capture time (its logged time is ``delivered_s`` then); ``inf`` after the last."""
+        capture_s, self.delivered_s = next(self._frames, (math.inf, math.inf))
+        return capture_s
+
+
+def check_pair_lag_s(pair_lag_s: float) -> float:
+    """``pair_lag_s`` as a float; ``ValueError`` unless a finite number >= 0."""
+    if isinstance(pair_lag_s, bool) or not isinstance(pair_lag_s, numbers.Real) or not 0.0 <= pair_lag_s < math.inf:
+        raise ValueError(f"pair_lag_s: must be a number >= 0, got {pair_lag_s!r}")
+    return float(pair_lag_s)
+
+
+INTERVAL_TOLERANCE_S = 1e-9
+"""Logged intervals this close to the median are the median (differences of times logged to 0.01 s differ from
+one another in their last bits)."""
 
 
 def paired_capture_times(logged_s: Sequence[float], pair_lag_s: float) -> np.ndarray:
@@ -65,13 +97,12 @@ def paired_capture_times(logged_s: Sequence[float], pair_lag_s: float) -> np.nda
     times = np.asarray(logged_s, dtype=float)
     if times.ndim != 1 or not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
         raise ValueError("frame times: must be finite and never go back")
-    if not 0.0 <= pair_lag_s < math.inf:
-        raise ValueError(f"pair_lag_s: must be >= 0, got {pair_lag_s!r}")
+    pair_lag_s = check_pair_lag_s(pair_lag_s)
     capture = times.copy()
     if pair_lag_s == 0.0 or len(times) < 3:
         return capture
     intervals = np.diff(times)
-    short = np.median(intervals)
+    short = np.median(intervals) - INTERVAL_TOLERANCE_S
     second = False
     for i in range(1, len(times)):
         second = bool(intervals[i - 1] < short and not second)

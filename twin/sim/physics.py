@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field, replace
+from typing import Optional, Protocol
 
 import mujoco
 import numpy as np
@@ -19,7 +20,7 @@ from dm_control import mjcf
 
 from twin.sim.pose import MAX_LATENCY_S, Pose2D
 from twin.sim.supply import DriveState, Supply, terminal_volts
-from twin.sim.world import WorldOptions, build_world
+from twin.sim.world import BALLS, WorldOptions, build_world
 
 LEFT_MOTORS = ("follower/motor_fl", "follower/motor_rl")
 RIGHT_MOTORS = ("follower/motor_fr", "follower/motor_rr")
@@ -29,7 +30,26 @@ BALL_SITE = "truck/ball_center"
 SHEET_BODY = "sheet"
 SHEET_GAP_M = 0.12
 """The raised sheet hangs this far in front of the ball, towards the follower's camera."""
+SHEET_GEOM = "sheet"
 _PARKED = np.array([0.0, 0.0, -1.0])
+BALL_GEOMS = tuple(f"truck/ball_{colour}" for colour in BALLS)
+"""The fiducial balls; ``twin.sim.world`` leaves one of them in the model."""
+
+
+class SheetSchedule(Protocol):
+    """Where a moving sheet's leading edge is (``twin.scenario.scenario_types.Scenario.sheet_edge_m``)."""
+
+    def sheet_edge_m(self, t_s: float, reach_m: float, half_width_m: float) -> Optional[float]:
+        """The edge across the line of sight at ``t_s`` (``TwinPhysics.hold_sheet``), None when it hides no ball."""
+
+
+def _ball_radius_m(model: mujoco.MjModel) -> float:
+    """The radius of the ball in place."""
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name) for name in BALL_GEOMS]
+    found = [i for i in ids if i >= 0]
+    if len(found) != 1:
+        raise ValueError(f"the model must hold one of the balls {', '.join(BALL_GEOMS)}, found {len(found)}")
+    return float(model.geom_size[found[0], 0])
 
 
 def _yaw_deg(quat: np.ndarray) -> float:
@@ -222,8 +242,12 @@ class TwinPhysics(mjcf.Physics):
         self.sync_kinematics()
 
     # ------------------------------------------------------------ the sheet
-    def hold_sheet(self, raised: bool) -> None:
-        """Raise the black sheet between the camera and the ball, or park it under the floor."""
+    def hold_sheet(self, raised: bool, edge_m: Optional[float] = None) -> None:
+        """Raise the black sheet between the camera and the ball, or park it under the floor.
+
+        ``edge_m``: its leading edge (the left one, seen from the camera) that far to the camera's right of
+        the line of sight, in the sheet's plane, the sheet slid in from that side; None: centred on it.
+        """
         d, mocap = self.data.ptr, self._index.sheet_mocap
         if not raised:
             d.mocap_pos[mocap] = _PARKED
@@ -231,8 +255,33 @@ class TwinPhysics(mjcf.Physics):
         ball, cam = self.ball_position(), self.camera_position()
         towards = cam[:2] - ball[:2]
         towards /= max(np.linalg.norm(towards), 1e-9)
-        d.mocap_pos[mocap] = (*(ball[:2] + SHEET_GAP_M * towards), ball[2])
+        centre = ball[:2] + SHEET_GAP_M * towards
+        if edge_m is not None:  # the camera's right: the line of sight (-towards) turned clockwise
+            centre = centre + (edge_m + self.sheet_half_width_m()) * np.array([-towards[1], towards[0]])
+        d.mocap_pos[mocap] = (*centre, ball[2])
         d.mocap_quat[mocap] = _yaw_quat(math.atan2(towards[1], towards[0]))
+
+    def sheet_half_width_m(self) -> float:
+        """Half the sheet's width across the line of sight (``room.xml``'s box)."""
+        return float(self.model.ptr.geom_size[self._index.sheet_geom, 1])
+
+    def sheet_reach_m(self) -> float:
+        """Half the width of the ball's silhouette in the sheet's plane, seen from the camera: the sheet's
+        leading edge hides all of the ball from ``-reach`` on, none of it up to ``+reach`` (``hold_sheet``)."""
+        ball, cam = self.ball_position(), self.camera_position()
+        flat_m, range_m = float(np.linalg.norm((cam - ball)[:2])), float(np.linalg.norm(cam - ball))
+        radius_m = self._index.ball_radius_m
+        tangent = radius_m / math.sqrt(max(range_m ** 2 - radius_m ** 2, 1e-12))  # tan of the silhouette's half-angle
+        return tangent * range_m * max(flat_m - SHEET_GAP_M, 0.0) / max(flat_m, 1e-9)
+
+    def slide_sheet(self, schedule: SheetSchedule, t_s: float) -> None:
+        """The sheet moving at ``t_s`` (``schedule.sheet_edge_m``), parked while it hides no part of the ball."""
+        edge_m = schedule.sheet_edge_m(t_s, self.sheet_reach_m(), self.sheet_half_width_m())
+        self.hold_sheet(edge_m is not None, edge_m)
+
+    def sheet_raised(self) -> bool:
+        """Whether the sheet is up (``hold_sheet``), not parked under the floor."""
+        return bool(self.data.ptr.mocap_pos[self._index.sheet_mocap, 2] != _PARKED[2])
 
 
 WORLD_CACHE_SIZE = 8
@@ -292,6 +341,9 @@ class _Index:
     """First sensordata entry of the chassis gyro."""
     truck_mocap: int
     sheet_mocap: int
+    sheet_geom: int
+    ball_radius_m: float
+    """The ball in place (yellow or green, ``twin.sim.world``)."""
 
     @classmethod
     def of(cls, physics: TwinPhysics) -> "_Index":
@@ -316,4 +368,6 @@ class _Index:
             gyro=int(m.sensor_adr[find(obj.mjOBJ_SENSOR, "follower/chassis_gyro")]),
             truck_mocap=int(m.body_mocapid[m.body_rootid[find(obj.mjOBJ_BODY, "truck/truck")]]),
             sheet_mocap=int(m.body_mocapid[find(obj.mjOBJ_BODY, SHEET_BODY)]),
+            sheet_geom=find(obj.mjOBJ_GEOM, SHEET_GEOM),
+            ball_radius_m=_ball_radius_m(m),
         )
