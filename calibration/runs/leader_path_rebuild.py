@@ -6,8 +6,10 @@ A Rauch-Tung-Striebel smoother (filterpy) on a constant-velocity model smooths t
 sightings; each blind span is filled with one arc of constant speed and curvature, the toy
 truck's binary drive and steering (Section III), fitted to the smoothed poses at both ends
 of the gap; where the camera did not see a ball it could have seen, the arc may hold a stop
-(binary throttle: the start's speed, stopped, the end's speed). The result is a
-``twin.sim.leader_path_file.LeaderPath`` (``leader_path.csv``).
+(binary throttle: the start's speed, stopped, the end's speed) and keeps the ball's whole disc out
+of the view. A sighting cut by the image's edge is not taken as the centre (``edge_cut``): the centre
+is solved from the cut disc's geometry (``cut_centre_deg``), or left to the gap's fill as a bound. The
+result is a ``twin.sim.leader_path_file.LeaderPath`` (``leader_path.csv``).
 """
 from __future__ import annotations
 
@@ -16,7 +18,9 @@ from typing import Optional
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
+from scipy.optimize import brentq
 
+from calibration.runs.ball_disc import BALL_DIAMETER_M
 from twin.run_summary import blind_runs
 from twin.sim.leader_path_file import LeaderPath, wrap_deg
 
@@ -153,29 +157,122 @@ def _progress(since_s: np.ndarray, gap_s: float, length_m: float, start_mps: flo
 
 OUT_OF_VIEW_SEARCH_DEG = 90.0
 """How far from the two-ends arc's start heading a gap's arc may start to keep an unseen ball out of view."""
+AREA_BAND_FRAC = 0.2
+"""The flown car's range noise (Eq. 15 as it ran, ``data/real_runs/README.md``: the range at 0.8 A% and 1.2 A%,
+the same band as ``RANGE_SIGMA_FRAC``) takes a mask's area as known within +-20 %. A sighting whose disc reaches
+an image edge and whose area (Eq. 14: ~ range^-2) is below 1 - this of an adjacent sighting's lost the rest to
+the edge: its centroid is not the ball's centre."""
+
+
+def angular_radius_deg(range_m: np.ndarray, ball_diameter_m: float) -> np.ndarray:
+    """The half-angle the ball subtends at ``range_m`` from the camera: asin(r / D) (a sphere's outline)."""
+    return np.degrees(np.arcsin(np.minimum(1.0, ball_diameter_m / 2.0 / np.asarray(range_m, float))))
+
+
+def edge_cut(visible: np.ndarray, range_m: np.ndarray, angle_deg: np.ndarray, view_deg: tuple[float, float],
+             ball_diameter_m: float) -> np.ndarray:
+    """-1 / +1 where a sighting was cut by the image's left / right edge, else 0.
+
+    Cut: the disc about the centroid (Eq. 13) reaches past the edge (its radius from its own range,
+    Eq. 14, which a cut only shrinks) and its area is below ``1 - AREA_BAND_FRAC`` of an adjacent
+    sighting's (the larger, Eq. 14: area ~ range^-2).
+    """
+    seen = np.asarray(visible, bool)
+    range_m, angle_deg = np.asarray(range_m, float), np.asarray(angle_deg, float)
+    cut = np.zeros(len(seen), int)
+    for i in np.flatnonzero(seen):
+        rho = float(angular_radius_deg(range_m[i], ball_diameter_m))
+        side = -1 if angle_deg[i] - rho < view_deg[0] else 1 if angle_deg[i] + rho > view_deg[1] else 0
+        nearest = min((range_m[j] for j in (i - 1, i + 1) if 0 <= j < len(seen) and seen[j]), default=math.inf)
+        if side and (nearest / range_m[i]) ** 2 < 1.0 - AREA_BAND_FRAC:
+            cut[i] = side
+    return cut
+
+
+def cut_centre_deg(share: float, edge_deg: float, side: int, rho_deg: float) -> float:
+    """The centre of a disc of angular radius ``rho_deg`` that the edge at ``edge_deg`` (``side`` -1 left, +1
+    right) leaves ``share`` of in view: its distance inside the edge, c radii, solves the circular segment's
+    (acos(-c) + c sqrt(1 - c^2)) / pi = share."""
+    share = min(max(share, 0.0), 1.0)
+    inside = brentq(lambda c: (math.acos(-c) + c * math.sqrt(1.0 - c * c)) / math.pi - share, -1.0, 1.0)
+    return edge_deg - side * inside * rho_deg
+
+
+def _resolve_cut(cut: np.ndarray, seen: np.ndarray, range_m: np.ndarray, angle_deg: np.ndarray,
+                 view_deg: tuple[float, float], ball_diameter_m: float) -> None:
+    """Cut sightings next to a whole one become centres, in place: the whole one's range (Eq. 14) and the
+    centre of its disc cut to the area seen (``cut_centre_deg``, share = its area over the whole one's), kept
+    within the bound (no further in than the seen part's centroid, nor than a whole disc touching the edge).
+    Those without a whole neighbour stay cut (``cut`` nonzero): a bound for the gap's fill."""
+    was_cut = cut.copy()
+    for i in np.flatnonzero(was_cut):
+        whole = [j for j in (i - 1, i + 1) if 0 <= j < len(seen) and seen[j] and was_cut[j] == 0]
+        if not whole:
+            continue
+        whole_m = min(range_m[j] for j in whole)
+        rho = float(angular_radius_deg(whole_m, ball_diameter_m))
+        side, edge = int(cut[i]), view_deg[0] if cut[i] < 0 else view_deg[1]
+        centre = cut_centre_deg((whole_m / range_m[i]) ** 2, edge, side, rho)
+        if side < 0:
+            angle_deg[i] = min(centre, angle_deg[i], edge + rho)
+        else:
+            angle_deg[i] = max(centre, angle_deg[i], edge - rho)
+        range_m[i], cut[i] = whole_m, 0
+
+
+def _disc_misfits(az_deg: np.ndarray, rho_deg: np.ndarray, cut: np.ndarray, centroid_deg: np.ndarray,
+                  view_deg: tuple[float, float]) -> tuple[int, int]:
+    """Gap frames where the rebuilt ball disagrees with the camera: (plainly, partly).
+
+    Plainly: an unseen one (``cut`` 0) with its centre in view (half its disc or more), or a cut one whose
+    disc does not straddle its edge or whose centre is inside the centroid of the part that was seen (a cut
+    disc's centroid lies inside its centre). Partly: an unseen one with only a part of its disc in view.
+    """
+    left, right = view_deg
+    unseen = cut == 0
+    centre_in = unseen & (az_deg >= left) & (az_deg <= right)
+    disc_in = unseen & (az_deg + rho_deg >= left) & (az_deg - rho_deg <= right)
+    cut_left = (cut == -1) & ~((az_deg >= left - rho_deg) & (az_deg <= np.minimum(centroid_deg, left + rho_deg)))
+    cut_right = (cut == 1) & ~((az_deg <= right + rho_deg) & (az_deg >= np.maximum(centroid_deg, right - rho_deg)))
+    return int(np.sum(centre_in | cut_left | cut_right)), int(np.sum(disc_in & ~centre_in))
 
 
 def reconstruct(t_s: np.ndarray, camera_x_m: np.ndarray, camera_y_m: np.ndarray, camera_yaw_deg: np.ndarray,
                 visible: np.ndarray, range_m: np.ndarray, angle_deg: np.ndarray, ball_ahead_m: float,
                 view_deg: Optional[tuple[float, float]] = None,
-                hidden: Optional[np.ndarray] = None) -> LeaderPath:
+                hidden: Optional[np.ndarray] = None,
+                ball_diameter_m: float = BALL_DIAMETER_M["yellow"]) -> LeaderPath:
     """The truck's path from the follower's camera poses and the logged sightings.
 
     ``ball_ahead_m``: how far the ball sits ahead of the truck's origin along its heading (the
     model's offset), so that the path is where the truck itself was. With ``view_deg`` (the image's
-    azimuth limits, Eq. 13), a gap whose frames are not ``hidden`` (by the sheet) was the ball out of
-    the view: when the arc through both ends' poses keeps it in view, the arc that starts within
-    ``OUT_OF_VIEW_SEARCH_DEG`` of that one and leaves the fewest unseen frames in view is taken
-    (the nearest such start heading), driven at constant speed or with a stop (``_progress``: the
-    one nearest constant speed among equals), so the path agrees with what the camera did not see.
+    azimuth limits, Eq. 13), a sighting cut by an edge (``edge_cut``) is placed by ``_resolve_cut`` or,
+    without a whole neighbour, joins the gaps, and a gap whose
+    frames are not ``hidden`` (by the sheet) was the ball out of the view: when the arc through both
+    ends' poses disagrees with the camera (``_disc_misfits``: an unseen ball's disc of
+    ``ball_diameter_m`` in view, a cut one's not straddling its edge), the arc that starts within
+    ``OUT_OF_VIEW_SEARCH_DEG`` of that one and leaves the fewest such frames is taken (the plain misfits
+    first, then the partial ones; the nearest such start heading), driven at constant speed or with a
+    stop (``_progress``: the one nearest constant speed among equals), so the path agrees with what the
+    camera did and did not see.
     """
     t_s = np.asarray(t_s, float)
     cam_x, cam_y, cam_yaw = (np.asarray(a, float) for a in (camera_x_m, camera_y_m, camera_yaw_deg))
     seen = np.asarray(visible, bool) & np.isfinite(range_m) & np.isfinite(angle_deg) & (np.asarray(range_m) > 0)
     if seen.sum() < 2:
         raise ValueError(f"the ball is seen in {int(seen.sum())} frame(s); a leader path needs at least 2")
+    if isinstance(ball_diameter_m, bool) or not (isinstance(ball_diameter_m, (int, float))
+                                                 and 0 < ball_diameter_m < math.inf):
+        raise ValueError(f"ball diameter: must be a positive number of metres, got {ball_diameter_m!r}")
     hidden = np.zeros(len(t_s), bool) if hidden is None else np.asarray(hidden, bool)
     range_m, angle_deg = np.where(seen, range_m, 1.0), np.where(seen, angle_deg, 0.0)
+    cut = np.zeros(len(t_s), int)
+    if view_deg is not None:
+        cut = np.where(hidden, 0, edge_cut(seen, range_m, angle_deg, view_deg, ball_diameter_m))
+        _resolve_cut(cut, seen, range_m, angle_deg, view_deg, ball_diameter_m)
+        if np.sum(seen & (cut == 0)) < 2:
+            cut[:] = 0  # too few whole sightings left: the cut ones are all there is
+    seen = seen & (cut == 0)
     bx, by = sightings(cam_x, cam_y, cam_yaw, range_m, angle_deg)
     bearings = np.radians(cam_yaw - angle_deg)
     noise = [_sighting_noise(r, b) for r, b in zip(range_m, bearings)]
@@ -195,22 +292,24 @@ def reconstruct(t_s: np.ndarray, camera_x_m: np.ndarray, camera_y_m: np.ndarray,
             gap = slice(first, after)
             stops += list(np.linspace(1.0, 0.0, STOP_STEPS))
 
-            def fit(h: float, stop: Optional[float]) -> tuple[int, float]:
-                """Unseen frames in view, and how far the stop moves the truck from the constant-speed arc."""
+            def fit(h: float, stop: Optional[float]) -> tuple[tuple[int, int], float]:
+                """Gap frames at odds with the camera (``_disc_misfits``), and how far the stop moves the truck
+                from the constant-speed arc."""
                 length, curvature = _arc_from(start_xy, h, end_xy)
                 s_m = _progress(since_s, gap_s, length, speed[before], speed[after], stop)
                 if s_m is None:
-                    return len(since_s) + 1, math.inf  # the truck cannot cover the arc with that stop
+                    return (len(since_s) + 1, 0), math.inf  # the truck cannot cover the arc with that stop
                 gx, gy, _ = _along_arc(start_xy, h, curvature, s_m)
                 az = _azimuth_deg(cam_x[gap], cam_y[gap], cam_yaw[gap], gx, gy)
+                rho = angular_radius_deg(np.hypot(gx - cam_x[gap], gy - cam_y[gap]), ball_diameter_m)
                 departure = float(np.max(np.abs(s_m - since_s / gap_s * length)))
-                return int(np.sum((az >= view_deg[0]) & (az <= view_deg[1]))), departure
+                return _disc_misfits(az, rho, cut[gap], angle_deg[gap], view_deg), departure
 
             offsets = np.radians(np.linspace(-OUT_OF_VIEW_SEARCH_DEG, OUT_OF_VIEW_SEARCH_DEG, 181))
 
-            def key(c: tuple[float, int]) -> tuple[int, float, float]:
-                unseen_in_view, departure = fit(start_heading + c[0], stops[c[1]])
-                return unseen_in_view, abs(c[0]), departure
+            def key(c: tuple[float, int]) -> tuple[tuple[int, int], float, float]:
+                misfits, departure = fit(start_heading + c[0], stops[c[1]])
+                return misfits, abs(c[0]), departure
 
             best = min(((d, i) for d in offsets for i in range(len(stops))), key=key)
             start_heading += best[0]
