@@ -6,7 +6,9 @@ The circle clip's ball sightings between T0 and T1 s (the truck circling in view
 length (the circle is round), height and pitch; each other clip's sightings give its height and pitch
 at that focal length (the same phone). With a clip's calibration TOML, its ``[[length]]`` labels check
 that camera's scale and give the height that makes them true (``calibration.overhead.tracks.check_scale``,
-``height_for_lengths``). Prints the numbers that go into data/overhead/*.toml.
+``height_for_lengths``). Prints the numbers that go into data/overhead/*.toml (the pitch of a clip with
+``[[seam]]`` labels comes from the floorboards instead: ``calibration.overhead.vanishing.pitch_from_seams``,
+checked on loading; then the height from the ``[[length]]``s, ``height_for_lengths``).
 """
 from __future__ import annotations
 

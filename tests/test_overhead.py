@@ -198,10 +198,11 @@ def test_the_balls_height_over_the_trucks_hubs_is_recovered_and_places_its_track
                                                                          rel=0.01)
 
 
-@pytest.mark.parametrize("run, height_cm", [("leftTurnKalman", 21.0), ("sporadicObscurationNoKalman", 22.7),
+@pytest.mark.parametrize("run, height_cm", [("leftTurnKalman", 21.0), ("sporadicObscurationNoKalman", 24.2),
                                             ("30sCircle", 24.9)])
 def test_shipped_clips_place_the_ball_over_the_trucks_hubs(run, height_cm):
-    """Measured 2026-12-15 in each clip's own camera (the labels' scale): 21-25 cm, not the model's 16.5."""
+    """Measured 2026-12-15 in each clip's own camera (the labels' scale): 21-25 cm, not the model's 16.5
+    (sporadic's 22.7 became 24.2 at the floorboards' pitch, 2026-12-24)."""
     assert 100 * ov.load_calibration(OVERHEAD_DATA / f"{run}.toml").ball_height_m == pytest.approx(height_cm, abs=0.1)
 
 

@@ -6,7 +6,8 @@ Candidates are round blobs of that colour (aspect and fill of a disc) that diffe
 median background; the one nearest the track's prediction wins, so the sun patches (static, striped)
 and the ball's reflection in the glossy floor are rejected by motion, shape and continuity.
 The follower is the moving blob (difference to
-the clip's median background) nearest its own prediction, away from the truck.
+the clip's median background) nearest its own prediction, away from the truck, joined with its other fragments
+(a car whose dark parts match the floor, or its reflection, shows as several blobs).
 """
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ import dataclasses
 import math
 import os
 from pathlib import Path
-from typing import Iterator, Optional
+from typing import Callable, Iterator, Optional
 
 import cv2
 import numpy as np
@@ -36,6 +37,8 @@ BALL_AREA_PX = (12, 6000)
 FOREGROUND_DIFF = 45
 """Largest channel difference to the background that counts as moving (0-255)."""
 FOLLOWER_AREA_PX = (150, 40000)
+FOLLOWER_FULL_AREA_PX = 2000.0
+"""A follower blob of this area or more has confidence 1 (the car at the far end of the room is about 1500)."""
 BACKGROUND_FRAMES = 41
 MOVING_FRACTION = 0.5
 """A ball candidate's centre patch must differ from the background this much (the sun patches do not)."""
@@ -167,8 +170,19 @@ def foreground_blobs(foreground: np.ndarray) -> list[Blob]:
     """Moving blobs of a :func:`foreground_mask`, cleaned of specks and holes."""
     mask = cv2.morphologyEx(foreground.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((9, 9), np.uint8))
-    return [Blob(cx, cy, math.sqrt(area), float(y + h), min(1.0, area / 2000.0))
+    return [Blob(cx, cy, math.sqrt(area), float(y + h), min(1.0, area / FOLLOWER_FULL_AREA_PX))
             for cx, cy, x, y, w, h, area in _components(mask > 0, FOLLOWER_AREA_PX)]
+
+
+def union(blobs: list[Blob]) -> Blob:
+    """One :func:`foreground_blobs` blob of several fragments: the centre of their pooled area (each one's area is
+    its ``size_px`` squared), the lowest bottom, the confidence of the pooled area."""
+    if not blobs:
+        raise ValueError("union of no blobs")
+    area = np.array([blob.size_px ** 2 for blob in blobs])
+    u, v = (float(np.sum(area * [getattr(blob, k) for blob in blobs]) / area.sum()) for k in ("u_px", "v_px"))
+    return Blob(u, v, math.sqrt(float(area.sum())), max(blob.bottom_px for blob in blobs),
+                min(1.0, float(area.sum()) / FOLLOWER_FULL_AREA_PX))
 
 
 class Tracker:
@@ -183,8 +197,15 @@ class Tracker:
         self.gate_px = gate_px
         self.missed = 0
 
-    def update(self, blobs: list[Blob]) -> Optional[Blob]:
-        """The blob this track takes in this frame, or None (then it coasts)."""
+    def estimate(self) -> Optional[Blob]:
+        """Where the track is now (its last sighting, or its coast since), with its size; None without a size."""
+        if self.size_px is None:
+            return None
+        return Blob(float(self.position[0]), float(self.position[1]), self.size_px, math.nan, 0.0)
+
+    def update(self, blobs: list[Blob], merge: Optional[Callable[[Blob], Optional[Blob]]] = None) -> Optional[Blob]:
+        """The blob this track takes in this frame, or None (then it coasts); ``merge`` turns the nearest blob into
+        what is taken (e.g. its :func:`union` with its fragments), or refuses it with None."""
         predicted = self.position + self.velocity
         gate = max(self.gate_px, 2 * (self.size_px or 0)) * min(1 + self.missed, GATE_GROWTH_MAX)
         best, best_cost = None, math.inf
@@ -196,6 +217,8 @@ class Tracker:
                 cost = distance / gate - 0.5 * blob.confidence
                 if cost < best_cost:
                     best, best_cost = blob, cost
+        if best is not None and merge is not None:
+            best = merge(best)
         if best is None:
             self.missed += 1
             self.position = predicted

@@ -14,6 +14,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from calibration.overhead import detection as detect
+from calibration.overhead import vanishing
 from calibration.runs import ball_disc
 from calibration.runs.ball_disc import sphere_range_m
 from controller.tomlfile import brief
@@ -95,15 +96,23 @@ class RunCalibration:
     ball_height_m: float = BALL_CENTER_HEIGHT_M
     """The plane of the ball's centre: measured over the truck's hubs (``ball_height_over_hubs_m``) when
     ``[labels]`` has ``truck_hubs_px`` and ``ball_over_hubs_px``."""
+    seam_pitch: Optional[vanishing.SeamPitch] = None
+    """The pitch the ``[[seam]]`` labels give (:func:`calibration.overhead.vanishing.pitch_from_seams`), when given;
+    ``camera.pitch_deg`` is checked against it on loading."""
 
 
-_KEYS = {"": {"name", "camera", "labels", "alignment", "length", "circle"},
+_KEYS = {"": {"name", "camera", "labels", "alignment", "length", "seam", "circle"},
          "camera": {"focal_px", "height_m", "pitch_deg"},
          "labels": {"floor_polygon_px", "ball_start_px", "ball_start_diameter_px", "follower_start_px",
                     "truck_hubs_px", "ball_over_hubs_px"},
          "alignment": {"still_until_s", "log_offset_s", "log_offset_sigma_s"},
-         "length": {"what", "video_t_s", "a_px", "b_px", "z_m", "length_m"}}
+         "length": {"what", "video_t_s", "a_px", "b_px", "z_m", "length_m"},
+         "seam": {"what", "a_px", "b_px"}}
 """The keys of each table of a calibration file (``[circle.*]``, the fitted circles, are free-form)."""
+
+
+SEAM_PITCH_SIGMAS = 3.0
+"""``camera.pitch_deg`` within this many of the seams' standard errors of their pitch, or the file is refused."""
 
 
 def _check_keys(table: Any, name: str) -> None:
@@ -176,11 +185,31 @@ def calibration_from_dict(data: dict[str, Any]) -> RunCalibration:
         except KeyError as err:
             raise ValueError(f"labels: truck_hubs_px and ball_over_hubs_px go together; missing {err}") from None
         ball_height = ball_height_over_hubs_m(camera, ball_over, hubs)
-    return RunCalibration(lengths=tuple(known_length_from_dict(entry) for entry in lengths), ball_height_m=ball_height,
+    return RunCalibration(seam_pitch=_seam_pitch(data.get("seam"), camera),
+                          lengths=tuple(known_length_from_dict(entry) for entry in lengths), ball_height_m=ball_height,
                           name=str(data.get("name", "")), camera=camera, floor_polygon_px=polygon,
                           ball_start_px=(float(ball[0]), float(ball[1])), ball_start_diameter_px=diameter_px,
                           follower_start_px=(float(follower[0]), float(follower[1])),
                           still_until_s=float(still_until_s))
+
+
+def _seam_pitch(seams: Any, camera: FloorCamera) -> Optional[vanishing.SeamPitch]:
+    """The ``[[seam]]`` labels' pitch (None without them); ``ValueError`` if ``camera.pitch_deg`` is not it."""
+    if seams is None:
+        return None
+    if not isinstance(seams, list):
+        raise ValueError("seam: expected an array of tables [[seam]]")
+    for entry in seams:
+        _check_keys(entry, "seam")
+    try:
+        ends = [_pairs([entry["a_px"], entry["b_px"]], f"seam {k + 1}: a_px/b_px") for k, entry in enumerate(seams)]
+    except KeyError as err:
+        raise ValueError(f"seam: missing key {err}") from None
+    found = vanishing.pitch_from_seams(ends, camera.focal_px, camera.cy_px)
+    if abs(camera.pitch_deg - found.pitch_deg) > SEAM_PITCH_SIGMAS * found.pitch_sigma_deg:
+        raise ValueError(f"camera.pitch_deg {camera.pitch_deg:g}: the [[seam]] labels give {found.pitch_deg:.3f} "
+                         f"+- {found.pitch_sigma_deg:.3f} deg at focal_px {camera.focal_px:g}")
+    return found
 
 
 def load_calibration(path: str | Path) -> RunCalibration:
@@ -398,15 +427,57 @@ TRUCK_BOX_DIAMETERS = (3.0, 1.0, 6.0)
 """The truck's body around its ball, in ball diameters: half-width, above, below (its blob is not the follower)."""
 
 
+FOLLOWER_SIZE_M = (0.25, 0.17)
+"""The follower's length and width (Section III: "25 cm by 17 cm")."""
+FOLLOWER_UNION_M = FOLLOWER_SIZE_M[0]
+"""Blobs whose chassis-plane points lie this close to the taken one's are fragments of the same car (its centre is
+at most half its length from any of its parts)."""
+FOLLOWER_MIN_FOOTPRINT = 0.25
+"""A follower blob of less than this share of the car's footprint (:func:`footprint_px`) is a fragment whose centre
+can be anywhere in the car, e.g. the part the truck leaves in view: not taken. In the 2019 clips the car in view
+gives 0.33-1.8 (mostly 0.6-1.3); leftTurnKalman's blind U-turn left fragments of 0.08-0.19, which would have the
+car move 0.9-2.6 m/s to or from the sightings next to them (its top speed is 0.55 m/s)."""
+
+
 def _in_truck_box(blob: detect.Blob, ball: Optional[detect.Blob]) -> bool:
+    """Whether ``blob``'s centre is in the truck's body around ``ball`` (its ball, seen or coasting)."""
     if ball is None:
         return False
     half, above, below = (k * ball.size_px for k in TRUCK_BOX_DIAMETERS)
     return abs(blob.u_px - ball.u_px) <= half and ball.v_px - above <= blob.v_px <= ball.v_px + below
 
 
+def footprint_px(camera: FloorCamera, u_px: float, v_px: float) -> float:
+    """The image area (px^2) of the follower's footprint (a square of its area, on its chassis plane) centred
+    where the ray of (``u_px``, ``v_px``) meets that plane; NaN above the plane's horizon."""
+    centre = camera.to_floor(np.array([[u_px, v_px]], float), FOLLOWER_POINT_HEIGHT_M)[0]
+    half = math.sqrt(FOLLOWER_SIZE_M[0] * FOLLOWER_SIZE_M[1]) / 2
+    corners = np.array([[centre[0] + dx, centre[1] + dy, FOLLOWER_POINT_HEIGHT_M]
+                        for dx, dy in ((-half, -half), (half, -half), (half, half), (-half, half))])
+    u, v = camera.project(corners).T
+    return float(0.5 * abs(np.dot(u, np.roll(v, 1)) - np.dot(v, np.roll(u, 1))))
+
+
+def follower_union(blobs: list[detect.Blob], taken: detect.Blob, camera: FloorCamera) -> Optional[detect.Blob]:
+    """The union (:func:`detection.union`) of ``taken`` and the ``blobs`` whose points on the follower's chassis
+    plane lie within :data:`FOLLOWER_UNION_M` of its point: a car split in two, or its reflection, is one blob;
+    None if the union is under :data:`FOLLOWER_MIN_FOOTPRINT` of the car's footprint there (or above the horizon)."""
+    points = camera.to_floor(np.array([[b.u_px, b.v_px] for b in [taken, *blobs]], float), FOLLOWER_POINT_HEIGHT_M)
+    if not np.all(np.isfinite(points[0])):
+        return None
+    near = np.hypot(*(points[1:] - points[0]).T) <= FOLLOWER_UNION_M
+    whole = detect.union([taken] + [b for b, ok in zip(blobs, near) if ok and b is not taken])
+    if whole.size_px ** 2 < FOLLOWER_MIN_FOOTPRINT * footprint_px(camera, whole.u_px, whole.v_px):
+        return None
+    return whole
+
+
 def track_pixels(video: str | Path, run: RunCalibration) -> np.ndarray:
-    """Per-frame pixel detections (columns :data:`PIXEL_COLUMNS`, NaN where nothing was taken)."""
+    """Per-frame pixel detections (columns :data:`PIXEL_COLUMNS`, NaN where nothing was taken).
+
+    The follower is the union of its fragments (:func:`follower_union`), not a fragment too small to place it,
+    never in the truck's box, which stands around the ball's coasting position while the ball is lost (the cars
+    pass close in a blind U-turn)."""
     background = detect.median_background(video)
     roi = detect.polygon_mask(background.shape[:2], run.floor_polygon_px)
     ball_track = detect.Tracker(run.ball_start_px, BALL_GATE_PX, run.ball_start_diameter_px)
@@ -417,8 +488,9 @@ def track_pixels(video: str | Path, run: RunCalibration) -> np.ndarray:
             raise ValueError(f"{video}: frame size changes within the clip")
         foreground = detect.foreground_mask(frame, background, roi)
         ball = ball_track.update(detect.moving_only(detect.ball_candidates(frame, roi), foreground))
-        blobs = [b for b in detect.foreground_blobs(foreground) if not _in_truck_box(b, ball)]
-        follower = follower_track.update(blobs)
+        truck = ball if ball is not None else ball_track.estimate()
+        blobs = [b for b in detect.foreground_blobs(foreground) if not _in_truck_box(b, truck)]
+        follower = follower_track.update(blobs, merge=lambda taken: follower_union(blobs, taken, run.camera))
         row = [t_s]
         row += [ball.u_px, ball.v_px, ball.size_px, ball.confidence] if ball else [math.nan] * 3 + [0.0]
         row += [follower.u_px, follower.v_px, follower.confidence] if follower else [math.nan] * 2 + [0.0]
