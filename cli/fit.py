@@ -1,6 +1,6 @@
 """``twin calibrate``, ``camera-fit``, ``motion-fit`` and ``lens-fit``: the fits to measurements (``calibration.fit``).
 
-    twin calibrate [--measurements my_car_measured.toml] [--no-runs] [--out params.toml] [--report calib.json]
+    twin calibrate [--measurements my_car_measured.toml] [--no-runs] [--fit-pair-lag] [--out p.toml] [--report c.json]
     twin camera-fit photos/ [--out params.toml]
     twin motion-fit run1/telemetry.csv run2/telemetry.csv [--out params.toml]
     twin lens-fit photos/ [--board 9x6] [--square-m 0.025] [--model fisheye] [--out lens.toml]
@@ -52,8 +52,9 @@ def _print_written(out: Optional[Path], what: str) -> None:
 
 def _calibrate(args: argparse.Namespace) -> int:
     from calibration.fit.calibrate import calibrate, write_params_file, write_report
+    from calibration.fit.joint_parts import format_parts
     from calibration.fit.measurements import DEFAULT_MEASUREMENTS, load_measurements
-    from calibration.fit.physics_fit import UNEXPLAINED_SIGMA
+    from calibration.fit.physics_fit import PAIR_LAG, PAIR_LAG_BOUND_S, UNEXPLAINED_SIGMA
     from calibration.fit.target_table import format_table
     from calibration.runs.replay_duties import bins_verdict, format_bins
 
@@ -65,15 +66,25 @@ def _calibrate(args: argparse.Namespace) -> int:
     if args.no_runs:
         measurements = dataclasses.replace(measurements, run=())
     params, start = _base(args)
-    result = calibrate(measurements, params, start, progress=not args.quiet and sys.stderr.isatty(), seed=args.seed)
+    low, high = PAIR_LAG_BOUND_S
+    if not low <= args.pair_lag <= high:
+        raise ValueError(f"--pair-lag {args.pair_lag!r}: expected seconds in [{low:g}, {high:g}]")
+    if args.fit_pair_lag and not measurements.run:
+        raise ValueError("--fit-pair-lag: needs the file's [[run]] entries (the pair timing shows in their frames)")
+    result = calibrate(measurements, params, start, progress=not args.quiet and sys.stderr.isatty(), seed=args.seed,
+                       pair_lag_s=args.pair_lag, fit_pair_lag=args.fit_pair_lag)
     print(format_table(result.rows))
     for name, bins in result.run_bins.items():
         print(f"run {name}: its yaw rate against the fitted twin's under its logged duties, by duty pair")
         print(format_bins(bins))
         print(bins_verdict(bins))
+    print(format_parts(result.parts))
     print("fitted [twin]: " + ", ".join(f"{name} = {getattr(result.physics, name):.4g} +- {sigma:.2g}"
-                                        for name, sigma in result.fit.sigma.items())
+                                        for name, sigma in result.fit.sigma.items() if name != PAIR_LAG)
           + f"; gear_static_friction_nm = {result.physics.gear_static_friction_nm:.4g} (from the dead band)")
+    if PAIR_LAG in result.fit.sigma:
+        print(f"fitted camera pair lag: {PAIR_LAG} = {result.fit.pair_lag_s:.4g} +- {result.fit.sigma[PAIR_LAG]:.2g} s "
+              "(twin.sim.camera_config.CameraConfig; not in the params file)")
     missed = [row.measurement for row in result.rows if not row.within and not row.conflict]
     ruled_out = [row.measurement for row in result.rows if not row.within and row.conflict]
     print(f"{len(result.rows) - len(missed) - len(ruled_out)} of {len(result.rows)} within target"
@@ -179,6 +190,12 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     _add_base_options(cal, "params file to start from: its [twin] table and controller tables")
     cal.add_argument("--out", type=Path, help="write the complete params file here")
     cal.add_argument("--report", type=Path, help="write the table and the fitted parameters as JSON here")
+    cal.add_argument("--pair-lag", type=float, default=0.0,
+                     help="the camera's pair timing the runs are driven with, s (CameraConfig.pair_lag_s; the 2019 "
+                          "frames fit 0.05; default 0), or the start of its fit with --fit-pair-lag")
+    cal.add_argument("--fit-pair-lag", action="store_true",
+                     help="fit the pair timing with the runs (it moves where in the odometry's windows the twin's "
+                          "heading is sampled)")
     cal.add_argument("--seed", type=int, default=0, help=f"seed of the camera renders' noise, 0-{MAX_SEED} (default 0)")
     cal.add_argument("--quiet", action="store_true", help="no progress bar")
     cal.set_defaults(handler=_calibrate)

@@ -84,6 +84,6 @@ def test_every_entry_declares_its_unit_bound_and_equation():
         for entry in entries if isinstance(entries, tuple) else (entries,):
             for f in dataclasses.fields(entry):
                 assert f.metadata["unit"] and f.metadata["eq"], f"{table.name}.{f.name}"
-                if f.name == "path":  # a [[run]]'s folder: text, checked by measurements._run
-                    continue
+                if f.name in ("path", "overhead_track") or getattr(entry, f.name) is None:
+                    continue  # a [[run]]'s folder and video track: text, checked by measurements._run; None: not given
                 assert getattr(entry, f.name) in f.metadata["bound"] and isinstance(getattr(entry, f.name), float)

@@ -82,10 +82,11 @@ def test_no_package_imports_the_command_layer_or_upward():
 
 
 ROOMS = {"twin.sim": 0, "twin.scenario": 1, "twin": 2, "twin.viz": 3, "twin.sweep": 4,
-         "calibration.runs": 0, "calibration.fit": 1, "calibration.overhead": 1, "calibration": 2}
+         "calibration.runs": 0, "calibration.overhead": 1, "calibration.fit": 2, "calibration": 3}
 """The floors inside twin/ and calibration/: sim at the bottom, scenario on it, run.py (and the run's summary
-and outcomes, twin/ top level) on both, the views and the sweeps on the run; the fits and the overhead
-video on the analysis of recorded runs. A room imports only rooms below it (none of its own floor)."""
+and outcomes, twin/ top level) on both, the views and the sweeps on the run; the overhead video on the analysis
+of recorded runs, the fits on both (a run's video track is a measurement). A room imports only rooms below it
+(none of its own floor)."""
 
 
 def _room(module: str) -> str:

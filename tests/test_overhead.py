@@ -178,6 +178,14 @@ def _load_edited(tmp_path: Path, old: str, new: str) -> ov.RunCalibration:
     return ov.load_calibration(path)
 
 
+def test_the_clips_log_offset_is_read_and_a_bad_one_is_one_line(tmp_path):
+    assert ov.load_calibration(OVERHEAD_DATA / "leftTurnKalman.toml").log_offset_s == 7.0
+    assert ov.load_calibration(OVERHEAD_DATA / "30sCircle.toml").log_offset_s is None  # no onboard log
+    for bad in ('"7"', "true", "nan", "1e9"):
+        with pytest.raises(ValueError, match="alignment.log_offset_s"):
+            _load_edited(tmp_path, "log_offset_s = 7.0", f"log_offset_s = {bad}")
+
+
 def test_a_broken_length_label_is_one_line(tmp_path):
     with pytest.raises(ValueError, match="out of range"):
         _load_edited(tmp_path, "length_m = 0.17", "length_m = -1")

@@ -12,12 +12,15 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
+from calibration.overhead.tracks import MAX_VIDEO_S
 from controller.fields import REQUIRED, from_table, number, text
 from controller.tomlfile import load_toml
 
 DEFAULT_MEASUREMENTS = Path(__file__).with_name("measurements_2019.toml")
+_RUN_OPTIONAL = ("overhead_track", "video_offset_s", "sigma_track_m")
+"""``[[run]]`` keys a file may leave out (None: no video term)."""
 
 
 def _duty(eq: str) -> Any:
@@ -94,6 +97,13 @@ class Run:
     """The run folder (a relative path in the file is relative to the file's folder)."""
     sigma_dps: float = _sigma("deg/s", 3600, "Eq. 6")
     """Uncertainty of one frame's yaw rate from the odometry, at full confidence."""
+    overhead_track: Optional[Path] = text(None, "overhead_track.csv of `twin overhead-track`", "Section V")
+    """Optional: the run's overhead-video track; the replayed follower's position is fitted to it
+    (``calibration.fit.run_fit.track_residuals``; a relative path is relative to the file's folder)."""
+    video_offset_s: Optional[float] = number(None, "s", -MAX_VIDEO_S, MAX_VIDEO_S, "Section V")
+    """Video time minus log time (``data/overhead/RUN.toml``'s ``[alignment] log_offset_s``); required with a track."""
+    sigma_track_m: Optional[float] = number(None, "m", 0, 10, "Section V", low_open=True)
+    """Uncertainty of one video frame's follower position (each of x and y); required with a track."""
 
 
 @dataclass(frozen=True)
@@ -112,9 +122,20 @@ _ARRAYS = {"straight": Straight, "spin": Spin}
 
 
 def _run(table: Any, where: str, base_dir: Path) -> Run:
-    """A ``[[run]]`` entry, its ``path`` taken relative to ``base_dir``."""
-    run = from_table(Run, where, table)
-    return dataclasses.replace(run, path=base_dir / run.path)
+    """A ``[[run]]`` entry, its ``path`` (and ``overhead_track``) taken relative to ``base_dir``."""
+    if not isinstance(table, dict):
+        return from_table(Run, where, table)  # the one-line error for a non-table
+    values = {"video_offset_s": None, "sigma_track_m": None, **table}
+    track = values.pop("overhead_track", None)
+    run = from_table(Run, where, {**values, "overhead_track": "none" if track is None else track})
+    video = [name for name in ("video_offset_s", "sigma_track_m") if values[name] is not None]
+    if track is None and video:
+        raise ValueError(f"{where}.{video[0]}: only with an overhead_track")
+    if track is not None and len(video) < 2:
+        missing = "sigma_track_m" if video == ["video_offset_s"] else "video_offset_s"
+        raise ValueError(f"{where}.{missing}: missing (an overhead_track needs video_offset_s and sigma_track_m)")
+    return dataclasses.replace(run, path=base_dir / run.path,
+                               overhead_track=None if track is None else base_dir / run.overhead_track)
 
 
 def measurements_from_dict(data: dict[str, Any], base_dir: Path = Path(".")) -> Measurements:

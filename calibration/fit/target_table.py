@@ -62,11 +62,16 @@ def _straight_row(duty: float, target: float, twin: float) -> Row:
     return Row(f"speed at duty {duty:g}", "m/s", target, twin, SPEED_REL, True)
 
 
+def section3_rows(m: Measurements, observation: Observation) -> list[Row]:
+    """The straight runs and the spins of ``m`` (Eq. 5-6) against the twin."""
+    rows = [_straight_row(s.duty, s.speed_mps, o.speed_mps) for s, o in zip(m.straight, observation.straight)]
+    return rows + [Row(f"spin, left {s.duty_left:g} / right {s.duty_right:g} (CCW +)", "deg/s", s.yaw_rate_dps,
+                       o.yaw_rate_dps, SPIN_REL, True) for s, o in zip(m.spin, observation.spin)]
+
+
 def table_rows(m: Measurements, observation: Observation, motion: TwinMotion, camera: TwinCamera) -> list[Row]:
     """Every measurement of ``m`` against the fitted twin."""
-    rows = [_straight_row(s.duty, s.speed_mps, o.speed_mps) for s, o in zip(m.straight, observation.straight)]
-    rows += [Row(f"spin, left {s.duty_left:g} / right {s.duty_right:g} (CCW +)", "deg/s", s.yaw_rate_dps,
-                 o.yaw_rate_dps, SPIN_REL, True) for s, o in zip(m.spin, observation.spin)]
+    rows = section3_rows(m, observation)
     c, ball = m.camera, m.ball
     rows += [
         Row("s_d, Eq. 5 (fitted to the twin's unequal-duty runs)", "", m.speed_decay.s_d, motion.speed_decay,

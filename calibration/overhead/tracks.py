@@ -99,6 +99,8 @@ class RunCalibration:
     seam_pitch: Optional[vanishing.SeamPitch] = None
     """The pitch the ``[[seam]]`` labels give (:func:`calibration.overhead.vanishing.pitch_from_seams`), when given;
     ``camera.pitch_deg`` is checked against it on loading."""
+    log_offset_s: Optional[float] = None
+    """``[alignment] log_offset_s``: video time minus the onboard log's time, s (None when not measured)."""
 
 
 _KEYS = {"": {"name", "camera", "labels", "alignment", "length", "seam", "circle"},
@@ -174,6 +176,11 @@ def calibration_from_dict(data: dict[str, Any]) -> RunCalibration:
             or not 0 <= still_until_s < MAX_VIDEO_S:
         raise ValueError(f"alignment.still_until_s: expected a video time in [0, {MAX_VIDEO_S:g}) s, "
                          f"got {brief(still_until_s)}")
+    log_offset_s = alignment.get("log_offset_s")
+    if log_offset_s is not None and (isinstance(log_offset_s, bool) or not isinstance(log_offset_s, (int, float))
+                                     or not abs(log_offset_s) < MAX_VIDEO_S):
+        raise ValueError(f"alignment.log_offset_s: expected a time within +-{MAX_VIDEO_S:g} s, "
+                         f"got {brief(log_offset_s)}")
     lengths = data.get("length", [])
     if not isinstance(lengths, list):
         raise ValueError("length: expected an array of tables [[length]]")
@@ -190,7 +197,8 @@ def calibration_from_dict(data: dict[str, Any]) -> RunCalibration:
                           name=str(data.get("name", "")), camera=camera, floor_polygon_px=polygon,
                           ball_start_px=(float(ball[0]), float(ball[1])), ball_start_diameter_px=diameter_px,
                           follower_start_px=(float(follower[0]), float(follower[1])),
-                          still_until_s=float(still_until_s))
+                          still_until_s=float(still_until_s),
+                          log_offset_s=None if log_offset_s is None else float(log_offset_s))
 
 
 def _seam_pitch(seams: Any, camera: FloorCamera) -> Optional[vanishing.SeamPitch]:
