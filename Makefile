@@ -71,6 +71,7 @@ bench: gl
 	$(BIN)/python -m benchmarks.twin
 	$(BIN)/python -m benchmarks.sweep
 	$(BIN)/python -m benchmarks.calibration
+	$(BIN)/python -m benchmarks.fidelity
 	$(BIN)/python -m benchmarks.env
 	$(BIN)/python -m benchmarks.marker_reach
 	$(BIN)/python -m benchmarks.pi_budget

@@ -23,7 +23,7 @@ from benchmarks.table import publish, table_head, table_row  # noqa: E402
 from calibration.fit.calibrate import MAX_EVALUATIONS, Calibration, calibrate  # noqa: E402
 from calibration.fit.measurements import DEFAULT_MEASUREMENTS, Measurements, load_measurements  # noqa: E402
 from calibration.runs.domain_gap import domain_gap  # noqa: E402
-from calibration.runs.replay_duties import TOLERANCE_FRAC, bins_verdict, frame_fit, replay_run  # noqa: E402
+from calibration.runs.replay_duties import TOLERANCE_FRAC, bins_verdict  # noqa: E402
 from controller.params import preset  # noqa: E402
 from twin.sim.chassis_params import ChassisParams, load_chassis, model_chassis  # noqa: E402
 from twin.sim.fixed_duty_motion import measure_motion  # noqa: E402
@@ -78,28 +78,6 @@ def target_rows(result: Calibration) -> list[str]:
     return lines + verdicts
 
 
-FRAME_RMS_GOAL_DPS, PIVOT_RMS_GOAL_DPS = 6.0, 8.0
-"""The per-frame fidelity targets: the twin's yaw rate against the run's, over consistent frames and pivot frames."""
-PAIR_LAG_2019_S = 0.05
-"""The 2019 frames' pair lag (``CameraConfig.pair_lag_s``), fitted to their single-frame shifts."""
-
-
-def frame_rows(measurements: Measurements) -> list[str]:
-    """Each recorded run replayed on the model (``twin replay-duties --pair-lag 0.05``): per-frame RMS."""
-    from twin.sim.camera_config import CameraConfig
-
-    lines = table_head("recorded runs frame by frame, the model", "twin's true heading instead")
-    for run in measurements.run:
-        fit = frame_fit(replay_run(run.path, camera=CameraConfig(pair_lag_s=PAIR_LAG_2019_S)).columns)
-        for what, frames, true, n, goal in (
-                ("all", fit.frames_rms_dps, fit.true_rms_dps, fit.frames, FRAME_RMS_GOAL_DPS),
-                ("pivot", fit.frames_pivot_rms_dps, fit.true_pivot_rms_dps, fit.pivot_frames, PIVOT_RMS_GOAL_DPS)):
-            if n:
-                lines.append(table_row(f"  {run.path.name}, {what} ({n} frames)", f"{frames:.1f} deg/s",
-                                       f"{true:.1f} deg/s", f"<= {goal:g} deg/s RMS"))
-    return lines
-
-
 def main() -> None:
     """Print the benchmark tables."""
     measurements = load_measurements()
@@ -116,7 +94,6 @@ def main() -> None:
                                f"{result.fit.evaluations}/{MAX_EVALUATIONS}, {within}/{len(result.rows)}",
                                f"< {GOAL_S:g} s"))
     lines += target_rows(results[0])
-    lines += frame_rows(measurements)
     lines += table_head("open loop against Section III (measured)", "supply solved every step")
     for label, measured, new, old in open_loop_rows(measurements):
         change = f"{100 * (new - old) / abs(old):+.3f} %" if abs(old) > 1e-6 else f"{new - old:+.4f}"

@@ -1,4 +1,4 @@
-"""benchmarks/table.py: the one row format of the benchmarks' tables (twin, sweep and calibration benches)."""
+"""benchmarks/table.py: the one row format of the benchmarks' tables (twin, sweep, calibration and fidelity benches)."""
 from benchmarks.table import WIDTHS, table_head, table_row
 
 
@@ -18,8 +18,9 @@ def test_the_benches_share_it():
     import inspect
 
     import benchmarks.calibration
+    import benchmarks.fidelity
     import benchmarks.sweep
     import benchmarks.twin
 
-    for bench in (benchmarks.twin, benchmarks.sweep, benchmarks.calibration):
+    for bench in (benchmarks.twin, benchmarks.sweep, benchmarks.calibration, benchmarks.fidelity):
         assert bench.table_row is table_row and "_row(" not in inspect.getsource(bench).replace("table_row(", "")

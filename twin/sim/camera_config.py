@@ -15,6 +15,10 @@ from twin.sim.limits import MAX_FRAME_SIDE_PX
 MODEL_LENS = PINHOLE_2019.name
 """The lens of the model's camera ``follower/onboard``, which MuJoCo draws directly; any other lens is drawn
 from pinhole views resampled through it (``twin.sim.lens_render``)."""
+PAIR_LAG_2019_S = 0.05
+"""The 2019 car's pair lag (``CameraConfig.pair_lag_s``), fitted open loop to its frames' single-frame shifts
+(0.03-0.05 s; ``twin replay-duties --pair-lag``). Not the default: in closed loop it worsens leftTurnKalman's
+re-enactment after the blind span (docs/fidelity.md, "The camera's frame timing")."""
 WINDOW_RGB = (255, 255, 255)
 """The emissive window renders pure white whatever else the render holds: the camera finds it by this colour."""
 
