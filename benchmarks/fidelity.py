@@ -6,7 +6,8 @@
    spins (3 %), each recorded run's per-frame yaw rate (<= 6 deg/s RMS on its consistent frames, <= 8 on its
    pivot frames), replayed with the 2019 camera's pair lag, and, where the overhead videos are found
    (``$FOLLOWER_SHARED/data/real_runs/RUN/overhead.mp4``, else ``../shared`` beside the repository), the
-   replayed follower against its video track (<= 5 cm RMS; the tracks are made once into ``out/bench/tracks``).
+   replayed follower against its video track (<= 5 cm RMS; the tracks are made into ``out/bench/tracks`` and
+   made again when the clip's labels or the detector change).
 2. The closed-loop re-enactments (``twin reenact``, seeds 0-4) against the recorded logs: visibility agreement,
    range, angle and duties RMS beside the values before the sheet's and the path's edges (2026-12-23), and the
    obscuration run's range RMS against 0.10 m.
@@ -23,7 +24,13 @@ from twin.sim.gl import choose_backend
 
 choose_backend()  # a program: the OpenGL backend before MuJoCo loads
 from benchmarks.table import BENCH_DIR, publish, table_head, table_row  # noqa: E402
-from calibration.fit.joint_parts import JointParts, joint_parts  # noqa: E402
+from calibration.fit.joint_parts import (  # noqa: E402
+    FRAME_RMS_TARGET_DPS,
+    PIVOT_RMS_TARGET_DPS,
+    TRACK_RMS_TARGET_M,
+    JointParts,
+    joint_parts,
+)
 from calibration.fit.measurements import Measurements, Run, load_measurements  # noqa: E402
 from calibration.fit.physics_fit import observe  # noqa: E402
 from calibration.fit.run_fit import load_series  # noqa: E402
@@ -36,8 +43,6 @@ from twin.sim.chassis_params import model_chassis  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 OVERHEAD_CALIBRATIONS = REPO / "data" / "overhead"
 TRACKS_DIR = BENCH_DIR / "tracks"
-SIGMA_TRACK_M = 0.05
-"""The video term's sigma; it weighs nothing here (the model is evaluated, not fitted)."""
 OBSCURATION_RANGE_GOAL_M = 0.10
 REENACT_SEEDS = 5
 """The re-enactments' numbers are means over seeds 0-4: one seed's can turn on a single spurious sighting."""
@@ -71,7 +76,8 @@ def video_track(run_name: str) -> Optional[tuple[Path, float]]:
     if calibration.log_offset_s is None:
         return None
     path = TRACKS_DIR / run_name / "overhead_track.csv"
-    if not path.is_file() or path.stat().st_mtime < calibration_file.stat().st_mtime:
+    inputs = [calibration_file, *Path(overhead.__file__).parent.glob("*.py")]  # the labels and the detector
+    if not path.is_file() or path.stat().st_mtime < max(p.stat().st_mtime for p in inputs):
         pixels = overhead.track_pixels(runs / run_name / "overhead.mp4", calibration)
         path.parent.mkdir(parents=True, exist_ok=True)
         overhead.write_table(path, overhead.TRACK_COLUMNS,
@@ -84,7 +90,8 @@ def with_video(run: Run) -> Run:
     found = video_track(run.path.name)
     if found is None:
         return run
-    return dataclasses.replace(run, overhead_track=found[0], video_offset_s=found[1], sigma_track_m=SIGMA_TRACK_M)
+    # the track's sigma weighs nothing here: the model is evaluated, not fitted
+    return dataclasses.replace(run, overhead_track=found[0], video_offset_s=found[1], sigma_track_m=TRACK_RMS_TARGET_M)
 
 
 def model_parts(measurements: Measurements) -> JointParts:
@@ -110,12 +117,13 @@ def parts_rows(parts: JointParts) -> list[str]:
                                f"{r.target:g} ({error})", f"{allowed}: {_mark(r.within)}"))
     for p in parts.runs:
         lines.append(table_row(f"  {p.name}, per-frame yaw ({p.frames} frames)", f"{p.yaw_rms_dps:.1f} deg/s",
-                               "twin's true heading", f"<= 6 deg/s: {_mark(p.yaw_within)}"))
+                               "twin's true heading", f"<= {FRAME_RMS_TARGET_DPS:g} deg/s: {_mark(p.yaw_within)}"))
         if p.pivot_frames:
             lines.append(table_row(f"  {p.name}, pivot frames ({p.pivot_frames})", f"{p.pivot_yaw_rms_dps:.1f} deg/s",
-                                   "twin's true heading", f"<= 8 deg/s: {_mark(p.pivot_within)}"))
+                                   "twin's true heading",
+                                   f"<= {PIVOT_RMS_TARGET_DPS:g} deg/s: {_mark(p.pivot_within)}"))
         video = (("no video found", "-") if p.track_within is None else
-                 (f"{100 * p.track_rms_m:.1f} cm", f"<= 5 cm: {_mark(p.track_within)}"))
+                 (f"{100 * p.track_rms_m:.1f} cm", f"<= {100 * TRACK_RMS_TARGET_M:g} cm: {_mark(p.track_within)}"))
         lines.append(table_row(f"  {p.name}, follower vs video ({p.track_frames})", video[0],
                                "after the best rigid move", video[1]))
     return lines

@@ -150,4 +150,9 @@ def perfect_twin_rms_m(tracks: np.ndarray, seen: np.ndarray, offset_s: float, ca
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    if len(sys.argv) not in (5, 6):
+        sys.exit(f"usage: {sys.argv[0]} RUN_DIR TRACK_DIR OFFSET_S CALIB.toml [SKIP_UNTIL_S]")
+    try:
+        sys.exit(main(sys.argv[1:]))
+    except (OSError, ValueError, KeyError) as err:  # a missing or broken file, a bad number: one line
+        sys.exit(f"{sys.argv[0]}: {err}")

@@ -2,9 +2,12 @@
 the memory a command may take."""
 import argparse
 import contextlib
+import csv
 import resource
 from pathlib import Path
 from typing import Callable, Iterator
+
+import numpy as np
 
 
 def run_command(add_commands: Callable[[argparse._SubParsersAction], None], *argv: str) -> int:
@@ -31,6 +34,19 @@ def write_follower_log(path: Path, frames: int, hidden_every: int, column_px: Ca
                 x = column_px(i)
                 frame[28:31, x:x + 3] = (255, 255, 0)
             writer.write(follower.step(frame, 0.1 * i).record)
+
+
+def write_duty_run(folder: Path, t_s: np.ndarray, duty_left: np.ndarray, duty_right: np.ndarray,
+                   frames: np.ndarray) -> Path:
+    """A run folder of logged duties and camera frames (nothing seen), as `twin run --save-frames` writes one."""
+    folder.mkdir()
+    with open(folder / "telemetry.csv", "w", newline="") as f:
+        writer = csv.writer(f, lineterminator="\n")
+        writer.writerow(["t_s", "frame", "visible", "duty_left", "duty_right"])
+        writer.writerows([[repr(float(t)), i, 0, repr(float(dl)), repr(float(dr))] for i, (t, dl, dr) in
+                          enumerate(zip(t_s, duty_left, duty_right))])
+    np.savez(folder / "frames.npz", camera=frames, mask=np.zeros(frames.shape[:3], bool), frame=np.arange(len(t_s)))
+    return folder
 
 
 def printed_value(out: str, label: str) -> float:

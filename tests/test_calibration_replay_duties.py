@@ -10,6 +10,7 @@ import calibration
 from calibration.runs.replay_duties import BIN_COLUMNS, FRAME_COLUMNS, START, drive_logged_duties, replay_run
 from cli import main
 from controller.telemetry import read_telemetry
+from tests.cli_support import write_duty_run
 from twin.sim.camera_config import CameraConfig
 from twin.sim.chassis_params import load_chassis
 
@@ -67,15 +68,7 @@ def test_replaying_a_twin_run_reproduces_its_frames(tmp_path):
     duty_left = np.where(t_s < 0.5, 1.0, 0.0)
     duty_right = np.ones_like(t_s)
     made = drive_logged_duties(t_s, duty_left, duty_right, camera=CameraConfig(), start=START, seed=3)
-    run = tmp_path / "twin_run"
-    run.mkdir()
-    with open(run / "telemetry.csv", "w", newline="") as f:
-        writer = csv.writer(f, lineterminator="\n")
-        writer.writerow(["t_s", "frame", "visible", "duty_left", "duty_right"])
-        writer.writerows([[repr(float(t)), i, 0, repr(float(dl)), repr(float(dr))] for i, (t, dl, dr) in
-                          enumerate(zip(t_s, duty_left, duty_right))])
-    np.savez(run / "frames.npz", camera=made.frames, mask=np.zeros(made.frames.shape[:3], bool),
-             frame=np.arange(len(t_s)))
+    run = write_duty_run(tmp_path / "twin_run", t_s, duty_left, duty_right, made.frames)
     replay = replay_run(run, seed=3)
     cols = replay.columns
     assert np.array_equal(cols["real_yaw_rate_dps"], cols["twin_yaw_rate_dps"], equal_nan=True)

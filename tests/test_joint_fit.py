@@ -1,6 +1,5 @@
 """The joint fit (calibration/fit): a run's overhead-video track and the camera's pair timing as measurements, and
 the residual of each part (Section III, each run's per-frame yaw rate, each video track) against its target."""
-import csv
 import dataclasses
 import tomllib
 
@@ -16,6 +15,7 @@ from calibration.runs.odometry import window_rates
 from calibration.runs.replay_duties import START, drive_logged_duties, frame_fit, replay_run
 from cli import main
 from controller.params import preset
+from tests.cli_support import write_duty_run
 from twin.sim.camera_config import CameraConfig
 from twin.sim.chassis_params import model_chassis
 
@@ -34,14 +34,7 @@ def _twin_made_run(folder, pair_lag_s: float = 0.0):
     duty_right = np.ones_like(t_s)
     made = drive_logged_duties(t_s, duty_left, duty_right, camera=CameraConfig(pair_lag_s=pair_lag_s), start=START,
                                seed=SEED)
-    folder.mkdir()
-    with open(folder / "telemetry.csv", "w", newline="") as f:
-        writer = csv.writer(f, lineterminator="\n")
-        writer.writerow(["t_s", "frame", "visible", "duty_left", "duty_right"])
-        writer.writerows([[repr(float(t)), i, 0, repr(float(dl)), repr(float(dr))] for i, (t, dl, dr) in
-                          enumerate(zip(t_s, duty_left, duty_right))])
-    np.savez(folder / "frames.npz", camera=made.frames, mask=np.zeros(made.frames.shape[:3], bool),
-             frame=np.arange(len(t_s)))
+    write_duty_run(folder, t_s, duty_left, duty_right, made.frames)
     angle = np.radians(30.0)
     rotation = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
     xy = np.column_stack([made.x_m, made.y_m]) @ rotation.T + [0.5, 1.0]

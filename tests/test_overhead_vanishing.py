@@ -50,10 +50,12 @@ def test_exact_seams_meet_on_the_horizon_and_the_pitch_moves_with_the_focal_leng
 
 
 @pytest.mark.parametrize("seams, message", [
-    ([[[100, 100], [120, 300]]], "expected at least 2"),
-    ([[[100, 100], [120, 300]], [[400, 400], [405, 410]]], "seam 2: its ends are"),
-    ([[[100, 100], [100, 300]], [[300, 100], [300, 300]]], "parallel in the image"),
-    ([[[100, 100], [120, 300]], [[600, 100], [580, 300]]], "not floor lines seen from above"),  # meet below
+    ([[[100, 100], [120, 300]]], "expected at least 3"),
+    ([[[100, 100], [120, 300]], [[700, 100], [680, 300]]], "expected at least 3"),
+    ([[[100, 100], [120, 300]], [[400, 400], [405, 410]], [[700, 100], [680, 300]]], "seam 2: its ends are"),
+    ([[[100, 100], [100, 300]], [[300, 100], [300, 300]], [[500, 100], [500, 300]]], "parallel in the image"),
+    ([[[100, 100], [120, 300]], [[600, 100], [580, 300]], [[350, 100], [350, 300]]],
+     "not floor lines seen from above"),  # meet below
     ([[100, 100, 120, 300]], "expected a list of seams"),
 ])
 def test_bad_seam_labels_are_one_line(seams, message):

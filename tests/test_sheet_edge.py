@@ -125,6 +125,24 @@ def test_a_bad_sheet_speed_option_is_one_line(real_runs, tmp_path, capsys):
     assert check_sheet_speed("0.5") == 0.5 and check_sheet_speed("instant") == "instant"
 
 
+def test_a_twin_run_from_a_scenario_file_is_re_enacted_with_its_own_sliding_sheet(tmp_path):
+    from calibration.runs.reenact import prepare
+
+    spans = ((0.8, 1.4), (2.0, 2.3))
+    made = dataclasses.replace(get_scenario("sporadic-obscuration"), name="my-sheet", sheet_raised_s=spans,
+                               sheet_speed_mps=0.5, duration_s=3.0)
+    out = tmp_path / "made"
+    run(RunConfig(read_scenario(write_scenario(made, tmp_path, "a file outside the catalog")), PAPER, seed=1), out)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["sheet_speed_mps"] == 0.5 and summary["sheet_raised_s"] == [list(span) for span in spans]
+    again = prepare(out)[0].scenario
+    assert again.sheet_speed_mps == 0.5 and again.sheet_raised_s == spans  # not the catalog's, not instant
+    summary["sheet_raised_s"] = [[2.0, 1.0]]
+    (out / "summary.json").write_text(json.dumps(summary))
+    with pytest.raises(ValueError, match="summary.json: sheet_raised_s: expected 0 <= from < to"):
+        prepare(out)
+
+
 def test_the_fit_gets_back_the_speed_a_twin_run_was_made_with():
     made_mps = 0.45  # between the grid's 0.397 and 0.504
     truth = dataclasses.replace(get_scenario("sporadic-obscuration"), sheet_speed_mps=made_mps)
@@ -199,7 +217,7 @@ def test_the_2019_obscurations_last_three_spans_are_a_far_ball_not_the_sheet(rea
     sporadic, _ = prepare(real_runs / "sporadicObscurationNoKalman")
     spans = sporadic.scenario.sheet_raised_s
     # frames.npz: 0 px on every blind frame of spans 1-2 but frame 58 (4 px, the sheet's exit); 4 px on every
-    # blind frame of spans 3-5, after the sheet had left the image at frame 61 (helper A's look at the frames)
+    # blind frame of spans 3-5, after the sheet had left the image at frame 61
     assert len(spans) == 5 and sporadic.scenario.ball_too_small_s == spans[2:] and sporadic.sheet_spans_s == spans[:2]
     left_turn, _ = prepare(real_runs / "leftTurnKalman")
     assert left_turn.scenario.sheet_raised_s == () and left_turn.scenario.ball_too_small_s == ()

@@ -415,7 +415,9 @@ def _summary(config: RunConfig, columns: dict[str, np.ndarray], wall_s: float) -
         "latency_s": config.camera.latency_s,
         "jitter_s": config.camera.jitter_s,
         **({"pair_lag_s": config.camera.pair_lag_s} if config.camera.pair_lag_s else {}),
-        **({"sheet_speed_mps": config.scenario.sheet_speed_mps} if config.scenario.sheet_speed_mps is not None else {}),
+        **({"sheet_speed_mps": config.scenario.sheet_speed_mps,
+            "sheet_raised_s": [list(span) for span in config.scenario.sheet_raised_s]}
+           if config.scenario.sheet_speed_mps is not None else {}),
         "preset": config.preset_name,
         "params_file": None if config.params_path is None else str(Path(config.params_path).resolve()),
         "twin_physics": "params file" if config.chassis is not None else "model",

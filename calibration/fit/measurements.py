@@ -19,8 +19,6 @@ from controller.fields import REQUIRED, from_table, number, text
 from controller.tomlfile import load_toml
 
 DEFAULT_MEASUREMENTS = Path(__file__).with_name("measurements_2019.toml")
-_RUN_OPTIONAL = ("overhead_track", "video_offset_s", "sigma_track_m")
-"""``[[run]]`` keys a file may leave out (None: no video term)."""
 
 
 def _duty(eq: str) -> Any:

@@ -31,16 +31,22 @@ class SeamPitch:
     """Each seam's RMS end distance from the line through the vanishing point and its midpoint."""
 
 
+MIN_SEAMS = 3
+"""Seams a pitch is read from: two lines always meet, so the error of their point needs a third."""
+
+
 def seams_array(seams_px: object) -> np.ndarray:
-    """``seams_px`` as an (N, 2, 2) array (seam, end, u/v), N >= 2, each seam's ends SEAM_MIN_PX or more apart."""
+    """``seams_px`` as an (N, 2, 2) array (seam, end, u/v), N >= MIN_SEAMS, each seam's ends SEAM_MIN_PX or more
+    apart."""
     try:
         seams = np.asarray(seams_px, float)
     except (TypeError, ValueError):
         seams = np.zeros(0)
     if seams.ndim != 3 or seams.shape[1:] != (2, 2) or not np.all(np.isfinite(seams)):
         raise ValueError("seams: expected a list of seams, each two [u, v] pixel points along it")
-    if len(seams) < 2:
-        raise ValueError(f"seams: {len(seams)} seam(s), expected at least 2 to meet at a point")
+    if len(seams) < MIN_SEAMS:
+        raise ValueError(f"seams: {len(seams)} seam(s), expected at least {MIN_SEAMS}: two always meet at a point, "
+                         "so a third gives the scatter the pitch's error comes from")
     lengths = np.hypot(*(seams[:, 1] - seams[:, 0]).T)
     if lengths.min() < SEAM_MIN_PX:
         k = int(np.argmin(lengths))

@@ -32,7 +32,7 @@ from controller.runlog import PARAMS_NAME, RecordedRun, load_run
 from twin.run import RunConfig, RunResult, json_ready, run
 from twin.run_summary import blind_spans
 from twin.scenario.catalog import get_scenario
-from twin.scenario.scenario_types import Scenario
+from twin.scenario.scenario_types import Scenario, check_sheet_speed_mps
 from twin.sim.camera_config import CameraConfig
 from twin.sim.chassis_params import ChassisParams
 from twin.sim.command_params import command_params
@@ -195,14 +195,20 @@ def _raised_spans(t_s: np.ndarray, raised: np.ndarray) -> tuple[tuple[float, flo
     return tuple((float(a), float(b)) for a, b, up in zip(t_s, ends, raised) if up)
 
 
-def _moving_sheet(summary: dict) -> Optional[Scenario]:
-    """A twin-made run's scenario when its sheet moved (``sheet_speed_mps``): its spans and speed, which its
-    ``sheet_raised`` column (the sheet in front of part of the ball) cannot give back; else None."""
-    try:
-        scenario = get_scenario(str(summary.get("scenario")))
-    except ValueError:
+def _moving_sheet(summary: dict) -> Optional[tuple[tuple[tuple[float, float], ...], float]]:
+    """A twin-made run's sheet when it moved: its spans and speed from its summary.json (``sheet_raised_s``,
+    ``sheet_speed_mps``), which its ``sheet_raised`` column (the sheet in front of part of the ball) cannot give
+    back; None for an instant sheet. ``ValueError`` in one line for spans or a speed that are not valid."""
+    speed, spans = summary.get("sheet_speed_mps"), summary.get("sheet_raised_s")
+    if speed is None or not spans:
         return None
-    return scenario if scenario.sheet_speed_mps is not None and scenario.sheet_raised_s else None
+    try:
+        parsed = tuple((float(a), float(b)) for a, b in spans)
+    except (TypeError, ValueError):
+        raise ValueError(f"summary.json: sheet_raised_s: expected [[from, to], ...], got {str(spans)[:40]!r}") from None
+    if not all(0.0 <= a < b for a, b in parsed):
+        raise ValueError(f"summary.json: sheet_raised_s: expected 0 <= from < to, got {str(spans)[:40]!r}")
+    return parsed, check_sheet_speed_mps(speed, "summary.json: sheet_speed_mps")
 
 
 RANGE_SCALE_BOUNDS = (0.1, 10.0)
@@ -272,7 +278,7 @@ def prepare(run_dir: str | Path, *, params_file: Optional[str] = None, preset_na
                  else ())
         own = _moving_sheet(summary)
         if own is not None:
-            sheet, sheet_speed = own.sheet_raised_s, own.sheet_speed_mps
+            sheet, sheet_speed = own
     else:
         drive = drive_logged_duties(t_s, np.asarray(run.log["duty_left"], float),
                                     np.asarray(run.log["duty_right"], float), physics=physics, camera=camera,

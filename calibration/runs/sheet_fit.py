@@ -85,15 +85,16 @@ def mask_px(masks: Sequence[np.ndarray]) -> np.ndarray:
 
 
 def too_small_spans(t_s: np.ndarray, spans: Sequence[tuple[float, float]],
-                    mask_px: np.ndarray) -> tuple[tuple[float, float], ...]:
+                    frame_mask_px: np.ndarray) -> tuple[tuple[float, float], ...]:
     """The blind spans whose every frame kept part of the ball's mask (> 0 px, so under Eq. 12's minimum size):
     the ball too small for the car (far), not hidden; a sheet over the ball leaves an empty mask.
 
-    ``mask_px``: each frame's mask pixels (``mask_px``); a frame is in a span from its start on, before its end."""
-    t_s, mask_px = np.asarray(t_s, float), np.asarray(mask_px, int)
+    ``frame_mask_px``: each frame's mask pixels (``mask_px``); a frame is in a span from its start on, before its
+    end."""
+    t_s, frame_mask_px = np.asarray(t_s, float), np.asarray(frame_mask_px, int)
     small = []
     for start, end in spans:
-        inside = mask_px[(t_s >= start) & (t_s < end)]
+        inside = frame_mask_px[(t_s >= start) & (t_s < end)]
         if len(inside) and np.all(inside > 0):
             small.append((start, end))
     return tuple(small)

@@ -16,8 +16,9 @@ from twin.sim.pose import Pose2D
 SHEET_SPEED_2019_MPS = 0.38
 """The sheet's edge across the line of sight, m/s, fitted to the 2019 obscuration run (``twin reenact
 data/real_runs/sporadicObscurationNoKalman``, ``--sheet-speed auto``, 2026-12-24: 0.378, 0.378-0.400 as good, on the
-mask areas of the 29 frames next to its 5 blind spans, ``calibration.runs.sheet_fit``; the same on its two sheet spans
-alone). It times the partial covers at the logged frame times, with the ball hidden from each span's first frame."""
+mask areas of the 16 frames next to its two sheet spans, ``calibration.runs.sheet_fit``; the far ball's three
+sub-threshold spans keep the instant stand-in). It times the partial covers at the logged frame times, with the ball
+hidden from each span's first frame."""
 
 INVENTED: dict[str, Scenario] = {
     s.name: s
