@@ -83,6 +83,10 @@ def test_the_camera_refuses_a_lens_that_cannot_fill_its_frame(tmp_path):
     (["--set", "leader.drive=bogus"], "leader.drive: must be one of ['toy', 'proportional'], got 'bogus'"),
     (["--set", 'leader.marker="yes"'], "leader.marker: expected true or false, got 'yes'"),
     (["--physics", "bogus"], "physics: must be one of ['default', 'fast'], got 'bogus'"),
+    (["--set", "camera.pair_lag_s=abc"], "camera.pair_lag_s: expected a number, got 'abc'"),
+    (["--set", "camera.latency_s=abc"], "camera.latency_s: expected a number, got 'abc'"),
+    (["--set", "camera.width_px=abc"], "camera.width_px: expected an integer, got 'abc'"),
+    (["--set", "exposure.max_gain=abc"], "exposure.max_gain: expected a number, got 'abc'"),
 ])
 def test_twin_run_with_a_bad_lens_leader_or_physics_is_one_line_exit_2(tmp_path, capsys, argv, message):
     broken = tmp_path / "broken.toml"

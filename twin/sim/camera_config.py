@@ -6,6 +6,7 @@ with them.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
@@ -21,6 +22,17 @@ PAIR_LAG_2019_S = 0.05
 re-enactment after the blind span (docs/fidelity.md, "The camera's frame timing")."""
 WINDOW_RGB = (255, 255, 255)
 """The emissive window renders pure white whatever else the render holds: the camera finds it by this colour."""
+
+
+def check_numbers(instance: object, section: str, names: tuple[str, ...], integers: tuple[str, ...] = ()) -> None:
+    """A one-line ``ValueError`` naming ``section.NAME`` for a field of ``names`` that is not a real number (or of
+    ``integers`` not an integer), before the bounds compare it."""
+    for name in names + integers:
+        value = getattr(instance, name)
+        kind_type = numbers.Integral if name in integers else numbers.Real  # numpy's scalars too
+        if isinstance(value, bool) or not isinstance(value, kind_type):
+            kind = "an integer" if name in integers else "a number"
+            raise ValueError(f"{section}.{name}: expected {kind}, got {str(value)[:40]!r}")
 
 
 @dataclass(frozen=True)
@@ -44,6 +56,7 @@ class ExposureConfig:
     every scenario (the real ball: 145-175) and the frame means at 88-108 (real 88-118)."""
 
     def __post_init__(self) -> None:
+        check_numbers(self, "exposure", ("target_mean", "timeconst_s", "window_radiance", "min_gain", "max_gain"))
         if not 0.0 < self.min_gain <= self.max_gain < math.inf:
             raise ValueError(f"exposure.min_gain, exposure.max_gain: need 0 < min_gain <= max_gain, "
                              f"got {self.min_gain!r} and {self.max_gain!r}")
@@ -87,6 +100,8 @@ class CameraConfig:
     exposure: ExposureConfig = field(default_factory=ExposureConfig)
 
     def __post_init__(self) -> None:
+        check_numbers(self, "camera", ("rate_hz", "jitter_s", "latency_s", "pair_lag_s", "noise_levels"),
+                      ("width_px", "height_px", "supersample"))
         if not 1.0 <= self.rate_hz <= 30.0:
             raise ValueError(f"rate_hz: must be in [1, 30], got {self.rate_hz!r}")
         if not 0.0 <= self.jitter_s < 1.0 / self.rate_hz:
