@@ -30,6 +30,7 @@ from calibration.fit.joint_parts import (  # noqa: E402
     TRACK_RMS_TARGET_M,
     JointParts,
     joint_parts,
+    mark,
 )
 from calibration.fit.measurements import Measurements, Run, load_measurements  # noqa: E402
 from calibration.fit.physics_fit import observe  # noqa: E402
@@ -103,27 +104,21 @@ def model_parts(measurements: Measurements) -> JointParts:
     return joint_parts(measurements, observation, series)
 
 
-def _mark(ok: Optional[bool]) -> str:
-    return "-" if ok is None else "yes" if ok else "NO"
-
-
 def parts_rows(parts: JointParts) -> list[str]:
     """Section III's rows, then each run's per-frame and video rows."""
     lines = table_head(f"the model, each part (pair lag {parts.pair_lag_s:g} s)", "measured")
     for r in parts.section3:
-        error = f"{r.error:+.1f} %" if r.relative else f"{r.error:+.3g} {r.unit}"
-        allowed = f"{100 * r.tolerance:.0f} %" if r.relative else f"+- {r.tolerance:g} {r.unit}"
         lines.append(table_row(f"  Section III {r.measurement}", f"{r.twin:.4g} {r.unit}",
-                               f"{r.target:g} ({error})", f"{allowed}: {_mark(r.within)}"))
+                               f"{r.target:g} ({r.error_text})", f"{r.allowed_text}: {mark(r.within)}"))
     for p in parts.runs:
         lines.append(table_row(f"  {p.name}, per-frame yaw ({p.frames} frames)", f"{p.yaw_rms_dps:.1f} deg/s",
-                               "twin's true heading", f"<= {FRAME_RMS_TARGET_DPS:g} deg/s: {_mark(p.yaw_within)}"))
+                               "twin's true heading", f"<= {FRAME_RMS_TARGET_DPS:g} deg/s: {mark(p.yaw_within)}"))
         if p.pivot_frames:
             lines.append(table_row(f"  {p.name}, pivot frames ({p.pivot_frames})", f"{p.pivot_yaw_rms_dps:.1f} deg/s",
                                    "twin's true heading",
-                                   f"<= {PIVOT_RMS_TARGET_DPS:g} deg/s: {_mark(p.pivot_within)}"))
+                                   f"<= {PIVOT_RMS_TARGET_DPS:g} deg/s: {mark(p.pivot_within)}"))
         video = (("no video found", "-") if p.track_within is None else
-                 (f"{100 * p.track_rms_m:.1f} cm", f"<= {100 * TRACK_RMS_TARGET_M:g} cm: {_mark(p.track_within)}"))
+                 (f"{100 * p.track_rms_m:.1f} cm", f"<= {100 * TRACK_RMS_TARGET_M:g} cm: {mark(p.track_within)}"))
         lines.append(table_row(f"  {p.name}, follower vs video ({p.track_frames})", video[0],
                                "after the best rigid move", video[1]))
     return lines

@@ -41,7 +41,7 @@ from twin.sim.leader_config import LeaderConfig
 from twin.sim.limits import check_duration_s
 from twin.sim.onboard_camera import CameraConfig, FrameClock, LoggedClock, OnboardCamera
 from twin.sim.physics import TwinPhysics
-from twin.sim.world import WorldOptions
+from twin.sim.world import WorldOptions, check_physics
 
 TRUTH_COLUMNS = ("true_range_m", "true_angle_deg", "follower_x_m", "follower_y_m", "follower_yaw_deg",
                  "leader_x_m", "leader_y_m", "leader_yaw_deg", "sheet_raised")
@@ -94,6 +94,9 @@ class RunConfig:
     """The truck's drive and marker (``twin.sim.leader_config``); a scenario's recorded path still moves it."""
     physics: str = "default"
     """How MuJoCo steps (``twin.sim.world.PHYSICS``): ``default``, or ``fast`` (a 4 ms Newton step)."""
+
+    def __post_init__(self) -> None:
+        check_physics(self.physics)  # before any world is built or folder written
 
     @property
     def run_duration_s(self) -> float:
@@ -160,8 +163,7 @@ class ClosedLoop:
         self.duration_s = config.run_duration_s
         self.step_index = 0
         self.t_prev_s = 0.0
-        self._captured_truth: Optional[dict] = None
-        self._capture_t_s = 0.0
+        self._captured_truth: dict = {}
 
     @property
     def t_s(self) -> float:
@@ -202,10 +204,10 @@ class ClosedLoop:
         self._advance_to(round(t_capture_s / self.timestep_s))
         t_s = self.t_s
         image = self.camera.capture(self.physics.data.ptr, t_s - self.t_prev_s)
-        self.t_prev_s = self._capture_t_s = t_s
-        self._captured_truth = None
+        self.t_prev_s = t_s
+        self._captured_truth = {**self._truth(t_s),  # every frame's truth is its capture's, a paired frame's too
+                                **({"capture_t_s": t_s} if self.config.camera.pair_lag_s else {})}
         if t_delivered_s is not None and round(t_delivered_s / self.timestep_s) > self.step_index:
-            self._captured_truth = self._truth(t_s)  # a paired frame's truth is its capture's, as every frame's
             self._advance_to(round(t_delivered_s / self.timestep_s))
         return self.t_s, image
 
@@ -216,9 +218,7 @@ class ClosedLoop:
         if self.faults is not None:
             duties = self.faults.command(self.physics, t_s, *duties)
         self.physics.set_duties(*duties)
-        truth, self._captured_truth = self._captured_truth or self._truth(t_s), None
-        paired = {"capture_t_s": self._capture_t_s} if self.config.camera.pair_lag_s else {}
-        return {**truth, **paired, **(self.faults.row() if self.faults is not None else {})}
+        return {**self._captured_truth, **(self.faults.row() if self.faults is not None else {})}
 
     def _truth(self, t_s: float) -> dict:
         range_m, angle_deg = self.physics.true_range_angle()

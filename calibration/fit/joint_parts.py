@@ -105,7 +105,8 @@ def joint_parts(measurements: Measurements, observation: Observation, series: Se
                       tuple(run_part(run, observation, i) for i, run in enumerate(series)), observation.pair_lag_s)
 
 
-def _mark(ok: Optional[bool]) -> str:
+def mark(ok: Optional[bool]) -> str:
+    """A target's verdict: ``yes``, ``NO``, or ``-`` where it is not judged."""
     return "-" if ok is None else "yes" if ok else "NO"
 
 
@@ -113,16 +114,14 @@ def format_parts(parts: JointParts) -> str:
     """The parts as text: Section III's rows, then one line per run."""
     lines = [f"each part against its target (pair lag {parts.pair_lag_s:.3f} s): {parts.met} of {parts.targets} met"]
     for r in parts.section3:
-        allowed = f"{100 * r.tolerance:.0f} %" if r.relative else f"{r.tolerance:g} {r.unit}"
-        error = f"{r.error:+.1f} %" if r.relative else f"{r.error:+.3g} {r.unit}"
-        lines.append(f"  Section III {r.measurement}: {r.twin:.4g} {r.unit} against {r.target:g}, {error} "
-                     f"(allowed {allowed}): {_mark(r.within)}")
+        lines.append(f"  Section III {r.measurement}: {r.twin:.4g} {r.unit} against {r.target:g}, {r.error_text} "
+                     f"(allowed {r.allowed_text}): {mark(r.within)}")
     for p in parts.runs:
         track = ("no video track" if p.track_within is None else
                  f"video {100 * p.track_rms_m:.1f} cm RMS over {p.track_frames} frames "
-                 f"(<= {100 * TRACK_RMS_TARGET_M:g}): {_mark(p.track_within)}")
+                 f"(<= {100 * TRACK_RMS_TARGET_M:g}): {mark(p.track_within)}")
         pivot = ("no pivot frame" if p.pivot_frames == 0 else f"pivot {p.pivot_yaw_rms_dps:.1f} over {p.pivot_frames} "
-                 f"(<= {PIVOT_RMS_TARGET_DPS:g}): {_mark(p.pivot_within)}")
+                 f"(<= {PIVOT_RMS_TARGET_DPS:g}): {mark(p.pivot_within)}")
         lines.append(f"  run {p.name}: per-frame yaw RMS {p.yaw_rms_dps:.1f} deg/s over {p.frames} consistent frames "
-                     f"(<= {FRAME_RMS_TARGET_DPS:g}): {_mark(p.yaw_within)}; {pivot}; {track}")
+                     f"(<= {FRAME_RMS_TARGET_DPS:g}): {mark(p.yaw_within)}; {pivot}; {track}")
     return "\n".join(lines)

@@ -143,7 +143,8 @@ def track_residuals(series: RunSeries, run: TwinRun) -> np.ndarray:
     fit = track_fit(series, run)
     if fit is None:
         return np.empty(0)
-    difference = fit.moved_xy[track_frames(series)] - series.track[track_frames(series), 4:6]
+    frames = track_frames(series)
+    difference = fit.moved_xy[frames] - series.track[frames, 4:6]
     return np.nan_to_num(difference, nan=0.0).ravel() / series.sigma_track_m
 
 

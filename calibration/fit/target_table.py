@@ -47,6 +47,18 @@ class Row:
         return math.isfinite(self.error) and abs(self.error) <= (100.0 * self.tolerance
                                                                  if self.relative else self.tolerance)
 
+    @property
+    def error_text(self) -> str:
+        """``error`` with its unit: % of the target when ``relative``."""
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{self.error:+.1f} %" if self.relative else f"{round(self.error, 6):+.3g}{unit}"
+
+    @property
+    def allowed_text(self) -> str:
+        """``tolerance`` with its unit."""
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{100 * self.tolerance:.0f} %" if self.relative else f"{self.tolerance:g}{unit}"
+
     def to_dict(self) -> dict:
         return {**asdict(self), "error": finite_or_none(self.error), "within": self.within,
                 "twin": finite_or_none(self.twin)}
@@ -100,8 +112,7 @@ def format_table(rows: Sequence[Row]) -> str:
     lines = ["| measurement | target | twin after fit | error | allowed | ok | note |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         unit = f" {r.unit}" if r.unit else ""
-        error = f"{r.error:+.1f} %" if r.relative else f"{round(r.error, 6):+.3g}{unit}"
-        allowed = f"{100 * r.tolerance:.0f} %" if r.relative else f"{r.tolerance:g}{unit}"
-        lines.append(f"| {r.measurement} | {_number(r.target)}{unit} | {_number(r.twin)}{unit} | {error} | {allowed} | "
+        lines.append(f"| {r.measurement} | {_number(r.target)}{unit} | {_number(r.twin)}{unit} | {r.error_text} | "
+                     f"{r.allowed_text} | "
                      f"{'yes' if r.within else 'NO'} | {r.conflict} |")
     return "\n".join(lines)

@@ -83,7 +83,7 @@ def _mount_marker(truck: mjcf.RootElement) -> None:
     _remove(truck, "geom", "cab")
     cube = truck.find("geom", "marker_cube")
     top_m = truck.find("body", "marker").pos[2] + cube.size[2]
-    balls = [ball for ball in (truck.find("geom", "ball_yellow"), truck.find("geom", "ball_green")) if ball is not None]
+    balls = [ball for ball in (truck.find("geom", f"ball_{colour}") for colour in BALLS) if ball is not None]
     raise_m = top_m - (balls[0].pos[2] - balls[0].size[0])  # the ball's bottom onto the cube's top
     for element in (truck.find("site", "ball_center"), *balls, truck.find("body", "penlight")):
         if element is not None:
