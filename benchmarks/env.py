@@ -37,9 +37,7 @@ from twin.env import FollowerTwinEnvironment  # noqa: E402
 from twin.run import RunConfig  # noqa: E402
 from twin.scenario.catalog import get_scenario  # noqa: E402
 from twin.sim.chassis_params import model_chassis  # noqa: E402
-from twin.sim.fixed_duty_motion import measure_motion  # noqa: E402
-from twin.sim.physics import TwinPhysics  # noqa: E402
-from twin.sim.world import PHYSICS, WorldOptions  # noqa: E402
+from twin.sim.world import PHYSICS  # noqa: E402
 
 CIRCLING = np.array([0.4, 1.0])
 """Open-loop duties that circle clear of the walls (as in ``benchmarks.twin``)."""
@@ -100,17 +98,16 @@ def section_iii(physics: str) -> dict[str, float]:
     """Section III's open-loop numbers on the model's twin with ``physics``: the straight runs' speeds,
     the spins' yaw rates, Eq. 5's s_d, Eq. 21's theta_0, and the circling duties' speed and yaw rate."""
     measurements = load_measurements()
-    floor = section3_runs.TwinFloor(model_chassis())
-    floor.twin = TwinPhysics.from_world(WorldOptions(physics=physics))
+    floor = section3_runs.TwinFloor(model_chassis(), world_physics=physics)
     numbers = {f"speed at duty {s.duty:g}, m/s": floor.drive(s.duty, s.duty).speed_mps for s in measurements.straight}
     numbers |= {f"spin {s.duty_left:g} / {s.duty_right:g}, deg/s": floor.drive(s.duty_left, s.duty_right).yaw_rate_dps
                 for s in measurements.spin}
-    full_mps = floor.drive(1.0, 1.0).speed_mps
+    full_mps = numbers.get("speed at duty 1, m/s") or floor.drive(1.0, 1.0).speed_mps  # run once
     numbers["Eq. 5 s_d"] = section3_runs.fit_speed_decay(full_mps, section3_runs.decay_rows(floor))
     c = measurements.straight_correction
     bracket_deg = (c.theta0_deg - c.sigma_deg, c.theta0_deg + c.sigma_deg)
     numbers["Eq. 21 theta_0, deg"] = section3_runs.straight_theta0_deg(floor, preset("paper").steering, bracket_deg)
-    circling = measure_motion(floor.twin, *CIRCLING, measure_s=section3_runs.MEASURE_S)
+    circling = floor.drive(*CIRCLING)
     numbers["(not III) 0.4 / 1 speed, m/s"] = circling.speed_mps
     numbers["(not III) 0.4 / 1 yaw rate, deg/s"] = circling.yaw_rate_dps
     return numbers
@@ -122,11 +119,11 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def vector_steps_per_s(workers: int, physics: str = "default") -> tuple[float, float]:
+def vector_steps_per_s(workers: int) -> tuple[float, float]:
     """(steps per wall second, steps per CPU second of a worker) of ``workers`` circle envs in
     ``AsyncVectorEnv`` (spawned, one process, one EGL context each), all together."""
     make = functools.partial(gymnasium.make, "twin.env:FollowerTwin-v0", scenario="circle", duration_s=30.0,
-                             lost_after_s=None, physics=physics)
+                             lost_after_s=None)
     envs = gymnasium.vector.AsyncVectorEnv([make] * workers, context="spawn")
     try:
         envs.reset(seed=list(range(workers)))

@@ -26,6 +26,7 @@ from benchmarks.table import publish  # noqa: E402
 from controller.lens import LENSES  # noqa: E402
 from controller.marker import MarkerPose, detect_marker  # noqa: E402
 from twin.sim.camera_config import CameraConfig  # noqa: E402
+from twin.sim.leader_path_file import wrap_deg  # noqa: E402
 from twin.sim.onboard_camera import render_onboard  # noqa: E402
 from twin.sim.pose import Pose2D  # noqa: E402
 from twin.sim.world import WorldOptions, camera_and_ball_offsets_m, marker_offset_m  # noqa: E402
@@ -56,7 +57,7 @@ def marker_poses(range_m: float, bearing_deg: float, heading_deg: float,
 
 def angle_error_deg(measured_deg: float, true_deg: float) -> float:
     """|measured - true|, wrapped to [0, 180]."""
-    return abs((measured_deg - true_deg + 180.0) % 360.0 - 180.0)
+    return abs(float(wrap_deg(measured_deg - true_deg)))
 
 
 @dataclass(frozen=True)

@@ -75,15 +75,6 @@ class Design:
     height_px: int
     marker: bool
 
-    @property
-    def perception_lens(self) -> str:
-        """Today's car takes Eq. 13-14 as printed; a wide lens needs the lens-aware perception."""
-        return perception_lens_of(self.lens)
-
-    @property
-    def controller(self) -> Optional[str]:
-        return HEADING_FOLLOWER if self.marker else None
-
 
 MARKER_RESOLUTION = {"pinhole50": (320, 240), "fisheye120": (480, 360), "fisheye160": (480, 360)}
 """The smallest frame where the 6 cm cube is read at the 0.6-0.7 m the car keeps (``python -m
@@ -173,8 +164,8 @@ def measure(repeat: int) -> dict:
     """Every cost of the tables, in microseconds per frame here, and the basis of the estimate."""
     paper = preset("paper")
     costs: dict[tuple[str, str, int], float] = {}
-    frames = {(lens, w): rendered_frames(lens, w, h) for lens in LENSES for w, h in RESOLUTIONS}
-    for (lens, w), shots in frames.items():
+    for lens, (w, h) in itertools.product(LENSES, RESOLUTIONS):  # one stack of frames in memory at a time
+        shots = rendered_frames(lens, w, h)
         perception = with_perception_lens(paper, perception_lens_of(lens))
         costs["detect", lens, w] = per_call_us(cycling(shots, lambda f, p=perception: detect(f, p)), repeat)
         costs["marker", lens, w] = per_call_us(cycling(shots, lambda f, lens=get_lens(lens): detect_marker(f, lens)),

@@ -136,11 +136,9 @@ def _run(args: argparse.Namespace) -> int:
     from controller.loader import load
     from twin.run import RunConfig
     from twin.scenario.catalog import get_scenario
-    from twin.sim.world import check_physics
     from twin.viz.run_outputs import run_and_write
 
     _check_options(args)
-    check_physics(args.physics)
     scenario = get_scenario(args.scenario)
     choice, physics, camera = _params_and_camera(args)
     params = choice.params.with_kalman(False) if args.no_kalman else choice.params

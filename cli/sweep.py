@@ -40,15 +40,16 @@ def _sweep(args: argparse.Namespace) -> int:
     from twin.sweep.spec import load_spec
 
     spec = load_spec(args.spec)
+    columns = list(spec_columns(spec))
     if spec.claims:
         try:
-            check_claims(spec.claims, {c.test for c in spec.cells}, set(spec_columns(spec)),
+            check_claims(spec.claims, {c.test for c in spec.cells}, set(columns),
                          [{"test": c.test, **c.axes} for c in spec.cells])
         except ValueError as err:
             raise ValueError(f"{args.spec}: {err}") from None
     out = args.out or Path("out") / f"sweep-{spec.name}"
     axes = args.group_by.split(",") if args.group_by else list(spec.swept)
-    check_group_by(axes, list(spec_columns(spec)))
+    check_group_by(axes, columns)
     try:
         report = run_sweep(spec, out, address=args.address, workers=args.workers, resume=args.resume,
                            keep_runs=args.keep_runs, progress=not args.quiet and sys.stderr.isatty())

@@ -65,7 +65,6 @@ class HeadingFollower(Follower):
         self.tracker = HeadingTracker(self.params.tracker, self.params.motion, heading)
         self._detect_marker = marker_detector() if marker else None
         self._lens = marker_lens(self.params) if self._detect_marker is not None else None
-        self.reset()
 
     def reset(self) -> None:
         """The ``Follower``'s reset; no marker seen."""

@@ -182,10 +182,14 @@ def _inside_convex(quad_px: np.ndarray, points_px: np.ndarray) -> np.ndarray:
     return np.all(cross >= 0.0, axis=1) | np.all(cross <= 0.0, axis=1)
 
 
-def _neighbour_support(pose: tuple[np.ndarray, np.ndarray], seen_face: str, candidates_px: np.ndarray,
-                       lens: Lens, frame_size_px: tuple[int, int], marker_size_m: float, cube_size_m: float) -> int:
-    """How many of the (N, 4, 2) quads the detector rejected lie where ``pose`` puts a neighbouring side's marker
-    turned towards the camera: a side seen too obliquely to decode still shows its black square as a quad."""
+def _neighbour_support(pose: tuple[np.ndarray, np.ndarray], seen_face: str, candidate_areas_px: np.ndarray,
+                       candidate_centres_px: np.ndarray, lens: Lens, frame_size_px: tuple[int, int],
+                       marker_size_m: float, cube_size_m: float) -> int:
+    """How many of the quads the detector rejected (their (N,) areas and (N, 2) centres) lie where ``pose`` puts a
+    neighbouring side's marker turned towards the camera: a side seen too obliquely to decode still shows its black
+    square as a quad."""
+    if len(candidate_areas_px) == 0:
+        return 0
     rotation, centre = pose
     count = 0
     for face in FACE_IDS:
@@ -193,11 +197,11 @@ def _neighbour_support(pose: tuple[np.ndarray, np.ndarray], seen_face: str, cand
         if face == seen_face or outward @ (centre + 0.5 * cube_size_m * outward) >= 0.0:
             continue
         quad = lens.project(face_corners_m(face, marker_size_m, cube_size_m) @ rotation.T + centre, *frame_size_px)
-        if not np.all(np.isfinite(quad)) or len(candidates_px) == 0:
+        if not np.all(np.isfinite(quad)):
             continue
-        ratio = _quad_areas_px(candidates_px) / max(float(_quad_areas_px(quad[None])[0]), 1e-9)
+        ratio = candidate_areas_px / max(float(_quad_areas_px(quad[None])[0]), 1e-9)
         alike = (1.0 / NEIGHBOUR_AREA_RATIO <= ratio) & (ratio <= NEIGHBOUR_AREA_RATIO)
-        count += int(np.sum(alike & _inside_convex(quad, candidates_px.mean(axis=1))))
+        count += int(np.sum(alike & _inside_convex(quad, candidate_centres_px)))
     return count
 
 
@@ -243,7 +247,8 @@ def detect_marker(frame: np.ndarray, lens: Lens, marker_size_m: float = MARKER_S
     poses = _cube_poses(faces, marker_size_m, cube_size_m)
     if len(poses) > 1:  # one side: the pose under whose neighbouring side the image shows a quad, else the better fit
         candidates_px = np.array([in_frame(quad) for quad in rejected]).reshape(-1, 4, 2)
-        support = [_neighbour_support(pose, faces[0][1], candidates_px, lens, frame_size_px, marker_size_m,
+        areas_px, centres_px = _quad_areas_px(candidates_px), candidates_px.mean(axis=1)  # once for every pose
+        support = [_neighbour_support(pose, faces[0][1], areas_px, centres_px, lens, frame_size_px, marker_size_m,
                                       cube_size_m) for pose in poses]
         poses = [poses[k] for k in sorted(range(len(poses)), key=lambda k: -support[k])]
     rotation, centre = poses[0]

@@ -32,9 +32,11 @@ DECAY_INNER_DUTIES = (0.9, 0.8, 0.7, 0.6)
 class TwinFloor:
     """The twin with given physical parameters, ready for open-loop runs."""
 
-    def __init__(self, physics: ChassisParams, *, settle_s: float = SETTLE_S, measure_s: float = MEASURE_S) -> None:
+    def __init__(self, physics: ChassisParams, *, settle_s: float = SETTLE_S, measure_s: float = MEASURE_S,
+                 world_physics: str = "default") -> None:
+        """``world_physics``: the solver settings (``WorldOptions.physics``: ``default`` or ``fast``)."""
         self.physics = physics
-        self.twin = TwinPhysics.from_world(WorldOptions(chassis=physics))
+        self.twin = TwinPhysics.from_world(WorldOptions(chassis=physics, physics=world_physics))
         self.settle_s, self.measure_s = settle_s, measure_s
 
     def drive(self, duty_left: float, duty_right: float) -> Motion:

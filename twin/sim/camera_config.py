@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 from controller.frame_size import FRAME_HEIGHT_PX, FRAME_WIDTH_PX
 from controller.lens import PINHOLE_2019, get_lens
-from twin.sim.limits import MAX_FRAME_SIDE_PX
+from controller.runlog import MAX_FRAME_SIDE_PX  # a run folder holds no larger frame
 
 MODEL_LENS = PINHOLE_2019.name
 """The lens of the model's camera ``follower/onboard``, which MuJoCo draws directly; any other lens is drawn

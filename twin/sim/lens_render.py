@@ -183,7 +183,7 @@ class LensRenderer:
         eyes = scene.camera
         pos = (np.asarray(eyes[0].pos, float) + np.asarray(eyes[1].pos, float)) / 2.0  # the mono camera
         forward, up = np.asarray(eyes[0].forward, float), np.asarray(eyes[0].up, float)
-        to_world = np.stack([np.cross(forward, up), -up, forward], axis=1)  # camera frame -> world
+        to_world = _basis(forward, up).T  # camera frame -> world
         near = min(float(eyes[0].frustum_near), NEAR_M)
         # One viewport per view in one context (mujoco.Renderer.render draws whole frames only), as it renders:
         context = renderer._mjr_context

@@ -20,9 +20,6 @@ MAX_SEED_RUNS = 1000
 """Most seeds of ``twin reenact --seeds`` (each one closed-loop run with the filter on and one with it off)."""
 MAX_OVERHEAD_FACTOR = 20
 """Most overhead frames a video renders per camera frame (``--overhead-factor``): 300 frames a second at 15 Hz."""
-MAX_FRAME_SIDE_PX = 4096
-"""Widest and tallest rendered camera frame, supersampling included (the Pi camera v1's sensor is 2592x1944):
-MuJoCo's offscreen buffer and a lens's maps (``twin.sim.lens_render``) must fit in memory."""
 CONNECT_TIMEOUT_S = 5.0
 """How long ``twin sweep --address HOST:PORT`` may take to take a connection before the address counts as dead."""
 

@@ -34,7 +34,6 @@ from twin.scenario.room_look import LookConfig
 from twin.sim.camera_config import CameraConfig, ExposureConfig
 from twin.sim.chassis_params import ChassisParams, model_chassis
 from twin.sim.leader_config import LeaderConfig
-from twin.sim.world import check_physics
 
 RUN_AXES = ("scenario", "preset", "kalman", "seed", "duration_s", "controller", "physics")
 """Axes of one name; ``scenario`` is required."""
@@ -116,7 +115,6 @@ def run_config(cell: Mapping[str, Any]) -> RunConfig:
     if isinstance(values["seed"], bool) or not isinstance(values["seed"], int) or values["seed"] < 0:
         raise ValueError(f"seed: expected a whole number >= 0, got {values['seed']!r}")
     controller = None if values["controller"] is None else resolve(values["controller"]).spec
-    check_physics(values["physics"])
     config = RunConfig(get_scenario(values["scenario"]), params, seed=values["seed"],
                        duration_s=None if values["duration_s"] is None else float(values["duration_s"]),
                        preset_name=values["preset"], controller=controller, physics=values["physics"])
